@@ -11,7 +11,9 @@ Families (issue "The discrete-event core"):
 
 For each case: states, transitions, median seconds of several runs for fibersct and for
 libFAUDES, their ratio, and the peak resident memory each run added (Linux ``VmHWM`` after
-resetting it through ``/proc/self/clear_refs``). A peer run longer than ``--peer-budget``
+resetting it through ``/proc/self/clear_refs``, after ``malloc_trim`` has returned the freed heap
+of earlier runs to the system: without it the C++ peer reuses resident pages and appears to
+add almost nothing). A peer run longer than ``--peer-budget``
 seconds is not repeated; a peer run predicted to take longer than ``--peer-limit`` seconds
 (from the last size measured, time growing as states^1.2, or states^2 for ``minimize``) is
 skipped and shown as "—".
@@ -23,6 +25,8 @@ Run: ``python benchmarks/bench_core.py`` (the full table, about half an hour her
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
 import gc
 import platform
 import statistics
@@ -116,6 +120,12 @@ def faudes_supcon(plant, spec):
 
 # -- measuring ------------------------------------------------------------------------
 
+try:  # glibc keeps freed heap resident; give it back so that "memory added" is honest
+    _malloc_trim = ctypes.CDLL(ctypes.util.find_library("c")).malloc_trim
+except (OSError, AttributeError, TypeError):
+    _malloc_trim = None
+
+
 def _kib(field: str) -> int:
     for line in open("/proc/self/status"):
         if line.startswith(field):
@@ -129,6 +139,8 @@ def measure(function, repeats: int, budget: float):
     for _ in range(repeats):
         result = None
         gc.collect()
+        if _malloc_trim is not None:
+            _malloc_trim(0)
         baseline = _kib("VmRSS")
         try:
             Path("/proc/self/clear_refs").write_text("5")

@@ -362,6 +362,8 @@ class Automaton:
         keep = np.asarray(keep, dtype=bool)
         if self._n_states == 0 or not keep[self._init]:
             return Automaton.empty(self._events, self._controllable)
+        if keep.all():  # immutable: the automaton itself is its own restriction
+            return self
         new_index = np.cumsum(keep, dtype=np.int64) - 1
         inside = keep[self._src] & keep[self._dst]
         kept = np.flatnonzero(keep)

@@ -10,6 +10,8 @@ from supervisor.reachability import accessible_mask
 
 __all__ = ["minimize", "equivalence_classes"]
 
+_EDGE_CHUNK = 1 << 18  # reverse edges handled at once in a refinement round (bounds temporaries)
+
 
 def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """Concatenation of ``arange(starts[i], starts[i] + lengths[i])`` over all i."""
@@ -24,20 +26,32 @@ def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
 
 def _initial_blocks(automaton: Automaton) -> np.ndarray:
     """Block of each state: states agree on marking and on the set of enabled events."""
-    enabled = automaton.table() >= 0
-    rows = np.concatenate([automaton.marked[:, None], enabled], axis=1)
+    rows = np.zeros((automaton.n_states, len(automaton.events) + 1), dtype=bool)
+    rows[:, 0] = automaton.marked
+    rows[automaton.src, automaton.event.astype(np.int64) + 1] = True
     packed = np.packbits(rows, axis=1)
+    del rows
     _, blocks = np.unique(packed, axis=0, return_inverse=True)
     return blocks.reshape(-1).astype(np.int64)
 
 
 def _is_congruence(automaton: Automaton, block_of: np.ndarray) -> bool:
-    """Exact check: equivalent states have equivalent successors on every event."""
-    key = block_of[automaton.src] * max(len(automaton.events), 1) + automaton.event
-    order = np.argsort(key, kind="stable")
-    key, target = key[order], block_of[automaton.dst][order]
-    same = key[1:] == key[:-1]
-    return not np.any(same & (target[1:] != target[:-1]))
+    """Exact check: equivalent states have equivalent successors on every event.
+
+    States of one block enable the same events (the initial partition says so and refinement
+    only splits), so the k-th transition of a state and the k-th transition of its block's
+    representative carry the same event; comparing their destinations' blocks is the check.
+    """
+    representative = np.full(int(block_of.max()) + 1, automaton.n_states, dtype=np.int64)
+    np.minimum.at(representative, block_of, np.arange(automaton.n_states))
+    offsets = automaton.offsets
+    for first in range(0, automaton.n_transitions, _EDGE_CHUNK):
+        edge = np.arange(first, min(first + _EDGE_CHUNK, automaton.n_transitions))
+        source = automaton.src[edge]
+        twin = offsets[representative[block_of[source]]] + (edge - offsets[source])
+        if np.any(block_of[automaton.dst[edge]] != block_of[automaton.dst[twin]]):
+            return False
+    return True
 
 
 def _moore(automaton: Automaton, block_of: np.ndarray) -> np.ndarray:
@@ -75,27 +89,40 @@ def equivalence_classes(automaton: Automaton) -> np.ndarray:
     pending = np.delete(np.arange(n_blocks), np.argmax(size[:n_blocks]))
 
     by_dst = np.argsort(automaton.dst, kind="stable")
-    r_src = automaton.src[by_dst].astype(np.int64)
-    r_event = automaton.event[by_dst].astype(np.int64)
+    r_src = automaton.src[by_dst]                      # int32, like the automaton's arrays
+    r_event = automaton.event[by_dst]
+    del by_dst
     r_offsets = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(automaton.dst, minlength=n), out=r_offsets[1:])
     n_events = max(len(automaton.events), 1)
+    accumulated = np.zeros(n, dtype=np.uint64)        # signature sums, reset after each round
+    hit = np.zeros(n, dtype=bool)
 
     while pending.size:
         splitter_states = elements[_ranges(start[pending], size[pending])]
-        edges = _ranges(r_offsets[splitter_states],
-                        r_offsets[splitter_states + 1] - r_offsets[splitter_states])
-        if edges.size == 0:
+        degree = r_offsets[splitter_states + 1] - r_offsets[splitter_states]
+        if not degree.any():
             break
-        predecessor = r_src[edges]
-        target = np.repeat(splitter_states, (r_offsets[splitter_states + 1]
-                                             - r_offsets[splitter_states]))
-        contribution = mix_rows((block_of[target] * n_events + r_event[edges])[:, None])
-        order = np.argsort(predecessor, kind="stable")
-        predecessor, contribution = predecessor[order], contribution[order]
-        first = np.flatnonzero(np.concatenate([[True], predecessor[1:] != predecessor[:-1]]))
-        touched = predecessor[first]
-        signature = np.add.reduceat(contribution, first)
+        # the signature of a state is a sum over its edges into the splitters: accumulate it a
+        # slice of splitter states at a time, so that temporaries stay bounded by _EDGE_CHUNK
+        cut = np.searchsorted(np.cumsum(degree), np.arange(_EDGE_CHUNK, int(degree.sum()),
+                                                           _EDGE_CHUNK), side="right")
+        for part in np.split(np.arange(splitter_states.size), cut):
+            states, part_degree = splitter_states[part], degree[part]
+            edges = _ranges(r_offsets[states], part_degree)
+            predecessor = r_src[edges]
+            key = np.repeat(block_of[states], part_degree)
+            key *= n_events
+            key += r_event[edges]
+            del edges
+            np.add.at(accumulated, predecessor, mix_rows(key[:, None]))
+            del key
+            hit[predecessor] = True
+            del predecessor
+        touched = np.flatnonzero(hit)
+        hit[touched] = False
+        signature = accumulated[touched]
+        accumulated[touched] = 0
 
         touched_block = block_of[touched]
         order = np.lexsort((signature, touched_block))
