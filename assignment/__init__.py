@@ -1,4 +1,21 @@
-"""Target assigners (OAS, random, drainage, target-based, flow, matching).
+"""Target assigners: which positioner observes which target.
 
-Filled by the assignment issue; nothing is exported yet.
+``assign(focal_plane, targets, method, seed=...)`` with ``method`` one of ``ASSIGNERS``:
+``oas`` (the paper), ``random``, ``drainage``, ``target_based``, ``flow``, ``matching``.
 """
+
+from assignment.drainage import drainage
+from assignment.flow import flow
+from assignment.matching import matching
+from assignment.metrics import AssignmentMetrics, assignment_metrics, final_pose_collisions
+from assignment.oas import oas
+from assignment.random_assignment import random_assignment
+from assignment.registry import ASSIGNERS, assign
+from assignment.result import Assignment, default_parity
+from assignment.target_based import target_based
+
+__all__ = [
+    "ASSIGNERS", "Assignment", "AssignmentMetrics", "assign", "assignment_metrics",
+    "default_parity", "drainage", "final_pose_collisions", "flow", "matching", "oas",
+    "random_assignment", "target_based",
+]

@@ -1,4 +1,17 @@
-"""Positioner geometry, focal planes, targets, positioner automata and collision specs.
+"""Positioner geometry, focal planes and target fields (positioner automata, collision specs
+and coordination follow in their own modules)."""
 
-Filled by the issues that follow the discrete-event core; nothing is exported yet.
-"""
+from models.focal_plane import FocalPlane, Reachability, hex_focal_plane, hex_spiral
+from models.geometry import (
+    MOONS, PAPER, SDSS_V, PositionerSpec, arm_polygons, arm_segments, clearance, collides,
+    forward_kinematics, home_pose, inverse_kinematics, joint_speeds_deg_s, reachable,
+    segment_distance,
+)
+from models.targets import Targets, random_targets
+
+__all__ = [
+    "FocalPlane", "MOONS", "PAPER", "PositionerSpec", "Reachability", "SDSS_V", "Targets",
+    "arm_polygons", "arm_segments", "clearance", "collides", "forward_kinematics",
+    "hex_focal_plane", "hex_spiral", "home_pose", "inverse_kinematics", "joint_speeds_deg_s",
+    "random_targets", "reachable", "segment_distance",
+]

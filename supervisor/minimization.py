@@ -10,7 +10,7 @@ from supervisor.reachability import accessible_mask
 
 __all__ = ["minimize", "equivalence_classes"]
 
-_EDGE_CHUNK = 1 << 18  # reverse edges handled at once in a refinement round (bounds temporaries)
+_EDGE_CHUNK = 1 << 16  # reverse edges handled at once in a refinement round (bounds temporaries)
 
 
 def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -201,6 +201,10 @@ def minimize(automaton: Automaton) -> Automaton:
         return reachable
     block_of = equivalence_classes(reachable)
     n_blocks = int(block_of.max()) + 1
+    if n_blocks == reachable.n_states:  # already minimal: the canonical numbering is its own
+        return Automaton(reachable.n_states, reachable.events, reachable.controllable,
+                         reachable.src, reachable.event, reachable.dst, reachable.marked,
+                         reachable.init, name=reachable.name, presorted=True, check=False)
     representative = np.full(n_blocks, reachable.n_states, dtype=np.int64)
     np.minimum.at(representative, block_of, np.arange(reachable.n_states))
     # renumber blocks by their representative so that the result is canonical
