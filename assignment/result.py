@@ -39,7 +39,7 @@ def default_parity(focal_plane: FocalPlane, targets: Targets, positioner, target
     """
     positioner = np.asarray(positioner, dtype=np.int64)
     target = np.asarray(target, dtype=np.int64)
-    parities = np.asarray(parities)
+    parities = np.asarray(parities, dtype=np.int64)
     speed = joint_speeds_deg_s(focal_plane.spec)
     home = focal_plane.home_poses[positioner] if positioner.size else np.zeros((0, 2))
     times = []

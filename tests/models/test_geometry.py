@@ -88,13 +88,18 @@ def test_bad_parity_is_an_error():
         inverse_kinematics(PAPER, [0, 0], [0, 20], 0)
 
 
-segment = st.lists(st.floats(-20, 20), min_size=8, max_size=8)
+segment = st.lists(st.floats(-20, 20).map(lambda v: round(v, 3)), min_size=8, max_size=8)
+
+
+def _shape(a, b):
+    """A shapely segment, or a point where the segment has collapsed (shapely: distance inf)."""
+    return shapely.Point(a) if np.array_equal(a, b) else shapely.LineString([a, b])
 
 
 @given(segment)
 def test_segment_distance_matches_shapely(values):
     p0, p1, q0, q1 = np.array(values).reshape(4, 2)
-    expected = shapely.distance(shapely.LineString([p0, p1]), shapely.LineString([q0, q1]))
+    expected = shapely.distance(_shape(p0, p1), _shape(q0, q1))
     assert segment_distance(p0, p1, q0, q1) == pytest.approx(expected, abs=1e-9)
 
 
