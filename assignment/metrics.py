@@ -32,6 +32,7 @@ class AssignmentMetrics:
     mean_travel_deg: float
     spread_mm: float
     final_collisions: int
+    final_collisions_assigned: int
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -60,7 +61,8 @@ def assignment_metrics(focal_plane: FocalPlane, targets: Targets,
       total and mean over assigned positioners;
     - ``spread_mm``: mean distance from each assigned positioner's centre to the nearest other
       assigned one (NaN with fewer than two);
-    - ``final_collisions``: neighbour pairs whose final poses collide.
+    - ``final_collisions``: neighbour pairs whose final poses collide (free positioners at
+      home); ``final_collisions_assigned``: those between two assigned positioners.
 
     Examples
     --------
@@ -84,6 +86,7 @@ def assignment_metrics(focal_plane: FocalPlane, targets: Targets,
     travel_mm = np.hypot(*(ferrule - focal_plane.home_ferrules[assigned]).T) if assigned.size \
         else np.zeros(0)
     travel_deg = np.abs(assignment.poses[assigned] - focal_plane.home_poses[assigned]).sum(axis=1)
+    hits = final_pose_collisions(focal_plane, assignment)
     if assigned.size >= 2:
         distance, _ = cKDTree(focal_plane.centers[assigned]).query(
             focal_plane.centers[assigned], k=2)
@@ -102,4 +105,6 @@ def assignment_metrics(focal_plane: FocalPlane, targets: Targets,
         total_travel_deg=float(travel_deg.sum()),
         mean_travel_deg=float(travel_deg.mean()) if assigned.size else 0.0,
         spread_mm=spread,
-        final_collisions=int(final_pose_collisions(focal_plane, assignment).shape[0]))
+        final_collisions=int(hits.shape[0]),
+        final_collisions_assigned=int(np.count_nonzero(assignment.assigned[hits[:, 0]]
+                                                       & assignment.assigned[hits[:, 1]])))

@@ -29,7 +29,7 @@ def test_metrics_of_a_hand_made_assignment():
     joint = np.abs(a.poses[:2] - plane.home_poses[:2]).sum()
     assert m.total_travel_deg == pytest.approx(joint)
     assert m.spread_mm == pytest.approx(25.0)
-    assert m.final_collisions == 0
+    assert m.final_collisions == 0 and m.final_collisions_assigned == 0
 
 
 def test_final_collisions_are_counted_per_neighbour_pair():
@@ -37,7 +37,12 @@ def test_final_collisions_are_counted_per_neighbour_pair():
     field = Targets([[12.0, 0.5], [13.0, -0.5]])          # ferrules 1.1 mm apart
     a = Assignment.from_pairs(plane, field, [(0, 0), (1, 1)])
     assert final_pose_collisions(plane, a).tolist() == [[0, 1]]
-    assert assignment_metrics(plane, field, a).final_collisions == 1
+    m = assignment_metrics(plane, field, a)
+    assert m.final_collisions == 1 and m.final_collisions_assigned == 1
+    alone = Assignment.from_pairs(plane, field, [(0, 0)])   # 1 stays home at (25, 0)
+    m = assignment_metrics(plane, field, alone)
+    assert m.final_collisions == int(final_pose_collisions(plane, alone).shape[0])
+    assert m.final_collisions_assigned == 0
 
 
 @settings(max_examples=40, deadline=None)
