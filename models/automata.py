@@ -1,0 +1,311 @@
+"""Positioner automata: a positioner's motion from home to its target as a discrete-event system.
+
+The "path" model (DESIGN §3): the joint-space straight line from the home pose to the target
+pose is cut into ``k`` equal steps (``k = ceil(max(|Δα|, |Δβ|) / resolution_deg)``), giving
+waypoints ``w_0 = home, …, w_k = target`` (a move shorter than the resolution is one step).
+Moves have two phases, so that controllability is
+real: at a waypoint the supervisor may start a move forward (``fwd_i``, DESIGN's ``go+``) or
+back (``back_i``, ``go-``), both controllable; the move then completes on its own
+(``arrive_i``, uncontrollable). A moving state occupies the region the arms sweep between its
+two waypoints. States: waypoint ``j`` is state ``j``; moving forward from ``j`` is state
+``k + 1 + j``; moving back from ``j + 1`` is state ``2k + 1 + j``. Initial state: home;
+marked: the target.
+
+The "grid" model (small studies): waypoints on the grid of the joint-space box between home
+and target, moves along either joint (``afwd_i``, ``aback_i``, ``bfwd_i``, ``bback_i``, all
+controllable, then ``arrive_i``).
+
+Event names carry the positioner index, so automata of different positioners share no event.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+
+from models.focal_plane import FocalPlane
+from models.geometry import _QUAD_SEGS, PositionerSpec, arm_segments, home_pose
+from supervisor import Automaton
+
+__all__ = ["PositionerAutomaton", "positioner_automaton", "sweep_samples", "MODELS",
+           "POLYGON_TOLERANCE_MM"]
+
+MODELS = ("path", "grid")
+POLYGON_TOLERANCE_MM = 0.01
+"""Extra buffer on every collision region: covers the capsule polygons' inscribed arcs."""
+
+
+def max_displacement_mm(spec: PositionerSpec, delta_deg) -> float:
+    """Bound on how far any point of the arms moves for a joint change ``delta_deg``."""
+    d_alpha, d_beta = np.radians(np.abs(np.asarray(delta_deg, dtype=float)))
+    reach_alpha = spec.l1_mm + spec.l2_mm + max(spec.w1_mm, spec.w2_mm) / 2
+    reach_beta = spec.l2_mm + spec.w2_mm / 2
+    return float(reach_alpha * d_alpha + reach_beta * d_beta)
+
+
+def sweep_samples(spec: PositionerSpec, start_deg, end_deg, step_mm: float) -> np.ndarray:
+    """Poses along the joint-space segment ``start → end`` (both included), close enough that
+    no point of the arms moves more than ``step_mm`` between consecutive samples."""
+    start, end = np.asarray(start_deg, dtype=float), np.asarray(end_deg, dtype=float)
+    n = max(1, math.ceil(max_displacement_mm(spec, end - start) / step_mm))
+    t = np.linspace(0.0, 1.0, n + 1)[:, None]
+    return start + t * (end - start)
+
+
+@dataclass(frozen=True, eq=False)
+class PositionerAutomaton:
+    """A positioner's automaton with the geometry of each of its states.
+
+    Attributes
+    ----------
+    positioner : int
+        Index of the positioner in its focal plane.
+    model : str
+        ``"path"`` or ``"grid"``.
+    automaton : Automaton
+        The discrete-event model (initial state home, marked state the target).
+    waypoints : ndarray, shape (w, 2)
+        Waypoint poses ``(alpha_deg, beta_deg)``; waypoint ``r`` is region ``r``.
+    segments : ndarray, shape (s, 2)
+        Waypoint pairs joined by a move; segment ``g`` is region ``w + g``.
+    state_region : ndarray, shape (n_states,)
+        Region occupied by each state (its waypoint, or the segment it moves along).
+    move_of_state : ndarray, shape (n_states, 2)
+        For a moving state, its (from, to) waypoints; ``(-1, -1)`` for waypoint states.
+    center_mm : ndarray, shape (2,)
+    spec : PositionerSpec
+    step_mm : float
+        Largest displacement of any arm point between two samples of a sweep.
+    """
+
+    positioner: int
+    model: str
+    automaton: Automaton
+    waypoints: np.ndarray
+    segments: np.ndarray
+    state_region: np.ndarray
+    move_of_state: np.ndarray
+    center_mm: np.ndarray
+    spec: PositionerSpec
+    step_mm: float
+
+    @property
+    def n_regions(self) -> int:
+        return int(self.waypoints.shape[0] + self.segments.shape[0])
+
+    @property
+    def home_state(self) -> int:
+        return int(self.automaton.init)
+
+    @property
+    def target_state(self) -> int:
+        return int(np.flatnonzero(self.automaton.marked)[0])
+
+    def region_samples(self, region: int) -> np.ndarray:
+        """Poses covering a region: the waypoint itself, or the samples of the segment's sweep."""
+        w = self.waypoints.shape[0]
+        if region < w:
+            return self.waypoints[region][None, :]
+        a, b = self.segments[region - w]
+        return sweep_samples(self.spec, self.waypoints[a], self.waypoints[b], self.step_mm)
+
+    @cached_property
+    def region_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        """The collision geometry of every region as polygons and their region labels.
+
+        A waypoint region is its arms; a sweep is the arms at every sample of the move. Arms
+        are buffered by the safety margin plus :data:`POLYGON_TOLERANCE_MM`, and sweep
+        samples by half a sample step more, so their union covers every pose between
+        samples. Two regions of neighbours intersect (some part of one meets some part of the
+        other) when their arms may come closer than ``2 * safety_mm`` — conservative by at
+        most a sample step plus the tolerances. The polygons are kept apart, not united: the
+        STRtree queries of :mod:`models.collisions` need no union, which would cost ten times
+        more than building them.
+        """
+        w = self.waypoints.shape[0]
+        arms = list(self.spec.colliding_arms)
+        margin = self.spec.safety_mm + POLYGON_TOLERANCE_MM
+        poses = [self.waypoints] + [self.region_samples(w + g)
+                                    for g in range(self.segments.shape[0])]
+        counts = np.concatenate([np.ones(w, dtype=np.int64),
+                                 [p.shape[0] for p in poses[1:]]]).astype(np.int64)
+        label = np.repeat(np.arange(self.n_regions), counts)
+        everything = np.concatenate(poses)
+        extra = np.where(label < w, 0.0, self.step_mm / 2)
+        radius = (np.array([self.spec.w1_mm, self.spec.w2_mm]) / 2)[None, :] + margin \
+            + extra[:, None]
+        segments = arm_segments(self.spec, self.center_mm, everything[:, 0], everything[:, 1])
+        lines = shapely.linestrings(segments[:, arms].reshape(-1, 2, 2))
+        radius = radius[:, arms].reshape(-1)
+        parts = np.where(radius > 0, shapely.buffer(lines, radius, quad_segs=_QUAD_SEGS), lines)
+        labels = np.repeat(label, len(arms))
+        parts.setflags(write=False)
+        labels.setflags(write=False)
+        return parts, labels
+
+    @cached_property
+    def regions(self) -> np.ndarray:
+        """Each region as one shapely geometry (the union of its parts), for drawing."""
+        parts, labels = self.region_parts
+        out = np.empty(self.n_regions, dtype=object)
+        for r in range(self.n_regions):
+            out[r] = shapely.union_all(parts[labels == r])
+        out.setflags(write=False)
+        return out
+
+    def state_pose(self, state: int) -> np.ndarray | None:
+        """The pose of a waypoint state (None for a moving state)."""
+        region = int(self.state_region[state])
+        return self.waypoints[region] if region < self.waypoints.shape[0] else None
+
+
+def _validate(focal_plane: FocalPlane, i: int, target_pose, resolution_deg: float,
+              model: str) -> np.ndarray:
+    if model not in MODELS:
+        raise ValueError(f"unknown positioner model {model!r}; choose one of {MODELS}")
+    if not 0 <= int(i) < focal_plane.n_positioners:
+        raise ValueError(f"positioner {i} is not in 0..{focal_plane.n_positioners - 1}")
+    if not (isinstance(resolution_deg, (int, float, np.floating, np.integer))
+            and math.isfinite(resolution_deg) and resolution_deg > 0):
+        raise ValueError(f"resolution_deg must be a positive number of degrees, got "
+                         f"{resolution_deg!r}")
+    span = max(np.diff(focal_plane.spec.alpha_limits_deg)[0],
+               np.diff(focal_plane.spec.beta_limits_deg)[0])
+    if resolution_deg >= span:
+        raise ValueError(f"resolution_deg {resolution_deg} is at least the widest joint range "
+                         f"({span}°): no path could have an intermediate waypoint")
+    target = np.asarray(target_pose, dtype=float).reshape(-1)
+    spec = focal_plane.spec
+    if target.size != 2 or not np.isfinite(target).all():
+        raise ValueError(f"positioner {i}: target pose must be finite (alpha_deg, beta_deg), "
+                         f"got {target_pose!r}")
+    for value, (low, high), joint in ((target[0], spec.alpha_limits_deg, "alpha"),
+                                      (target[1], spec.beta_limits_deg, "beta")):
+        if not low - 1e-9 <= value <= high + 1e-9:
+            raise ValueError(f"positioner {i}: target {joint} {value:.3f}° is outside the "
+                             f"joint limits [{low}, {high}] (unreachable target)")
+    return target
+
+
+def _path_automaton(i: int, home: np.ndarray, target: np.ndarray, resolution_deg: float):
+    delta = target - home
+    k = math.ceil(float(np.abs(delta).max()) / resolution_deg - 1e-9)
+    if k == 0:  # already at the target: one state, nothing to coordinate
+        waypoints = home[None, :]
+        automaton = Automaton.from_transitions([], 0, [0], controllable=[f"fwd_{i}",
+                                                                         f"back_{i}"],
+                                               uncontrollable=[f"arrive_{i}"],
+                                               states=[0], name=f"P{i}")
+        return automaton, waypoints, np.zeros((0, 2), np.int64), np.zeros(1, np.int64), \
+            np.full((1, 2), -1, np.int64)
+    waypoints = home + np.linspace(0.0, 1.0, k + 1)[:, None] * delta
+    segments = np.column_stack([np.arange(k), np.arange(1, k + 1)])
+    fwd, back, arrive = f"fwd_{i}", f"back_{i}", f"arrive_{i}"
+    triples = []
+    for j in range(k):
+        forward, backward = k + 1 + j, 2 * k + 1 + j
+        triples += [(j, fwd, forward), (forward, arrive, j + 1),
+                    (j + 1, back, backward), (backward, arrive, j)]
+    n = 3 * k + 1
+    automaton = Automaton.from_transitions(triples, 0, [k], controllable=[fwd, back],
+                                           uncontrollable=[arrive], states=range(n),
+                                           name=f"P{i}")
+    state_region = np.concatenate([np.arange(k + 1), k + 1 + np.arange(k),
+                                   k + 1 + np.arange(k)])
+    move = np.full((n, 2), -1, dtype=np.int64)
+    move[k + 1:2 * k + 1] = segments
+    move[2 * k + 1:] = segments[:, ::-1]
+    return automaton, waypoints, segments, state_region, move
+
+
+def _grid_automaton(i: int, home: np.ndarray, target: np.ndarray, resolution_deg: float):
+    delta = target - home
+    steps = [math.ceil(abs(float(d)) / resolution_deg - 1e-9) for d in delta]
+    if max(steps) == 0:
+        return _path_automaton(i, home, target, resolution_deg)
+    ka, kb = steps
+    a_values = home[0] + np.linspace(0, 1, ka + 1) * delta[0]
+    b_values = home[1] + np.linspace(0, 1, kb + 1) * delta[1]
+
+    def waypoint(a, b):
+        return a * (kb + 1) + b
+
+    waypoints = np.array([(x, y) for x in a_values for y in b_values], dtype=float)
+    segments, labels = [], []
+    for a in range(ka + 1):
+        for b in range(kb + 1):
+            if a < ka:
+                segments.append((waypoint(a, b), waypoint(a + 1, b)))
+                labels.append("a")
+            if b < kb:
+                segments.append((waypoint(a, b), waypoint(a, b + 1)))
+                labels.append("b")
+    segments = np.array(segments, dtype=np.int64).reshape(-1, 2)
+    w, s = waypoints.shape[0], segments.shape[0]
+    arrive = f"arrive_{i}"
+    triples, state_region, move = [], list(range(w)), [(-1, -1)] * w
+    for g, ((u, v), joint) in enumerate(zip(segments.tolist(), labels)):
+        forward, backward = w + 2 * g, w + 2 * g + 1
+        triples += [(u, f"{joint}fwd_{i}", forward), (forward, arrive, v),
+                    (v, f"{joint}back_{i}", backward), (backward, arrive, u)]
+        state_region += [w + g, w + g]
+        move += [(u, v), (v, u)]
+    controllable = [f"afwd_{i}", f"aback_{i}", f"bfwd_{i}", f"bback_{i}"]
+    automaton = Automaton.from_transitions(triples, 0, [w - 1], controllable=controllable,
+                                           uncontrollable=[arrive], states=range(w + 2 * s),
+                                           name=f"P{i}")
+    return automaton, waypoints, segments, np.array(state_region, np.int64), \
+        np.array(move, np.int64)
+
+
+def positioner_automaton(focal_plane: FocalPlane, i: int, target_pose, resolution_deg: float,
+                         model: str = "path", step_mm: float | None = None
+                         ) -> PositionerAutomaton:
+    """The automaton of positioner ``i`` moving from home to ``target_pose``.
+
+    Parameters
+    ----------
+    focal_plane : FocalPlane
+    i : int
+        Positioner index.
+    target_pose : (alpha_deg, beta_deg)
+        Final pose, inside the joint limits (e.g. ``assignment.poses[i]``).
+    resolution_deg : float
+        Largest joint step between waypoints, degrees.
+    model : {"path", "grid"}
+    step_mm : float, optional
+        Sampling of sweeps: no arm point moves more than this between samples (default half
+        the safety margin, so the tip moves less than the margin, as DESIGN asks).
+
+    Raises
+    ------
+    ValueError
+        For a positioner index out of range, a target pose outside the joint limits, a
+        resolution that is not positive, or one so coarse (at least the widest joint range)
+        that no path could have an intermediate waypoint.
+
+    Examples
+    --------
+    >>> from models.focal_plane import hex_focal_plane
+    >>> plane = hex_focal_plane(7)
+    >>> p = positioner_automaton(plane, 0, (60.0, -90.0), resolution_deg=15)
+    >>> p.automaton.n_states, p.automaton.n_transitions   # k = 6 steps: 19 states
+    (19, 24)
+    """
+    target = _validate(focal_plane, i, target_pose, resolution_deg, model)
+    home = home_pose(focal_plane.spec)
+    build = _path_automaton if model == "path" else _grid_automaton
+    automaton, waypoints, segments, state_region, move = build(int(i), home, target,
+                                                                float(resolution_deg))
+    spec = focal_plane.spec
+    step = spec.safety_mm / 2 if step_mm is None else float(step_mm)
+    if not step > 0:
+        raise ValueError(f"step_mm must be positive, got {step_mm!r}")
+    for array in (waypoints, segments, state_region, move):
+        array.setflags(write=False)
+    return PositionerAutomaton(int(i), model, automaton, waypoints, segments, state_region,
+                               move, np.array(focal_plane.centers[int(i)]), spec, step)

@@ -1,0 +1,324 @@
+"""The coordination supervisor of an assigned focal plane, its schedule, and its replay.
+
+The supervisor is ``supcon(positioner automata, collision specs)`` computed per connected
+component of the conflict graph (assigned positioners; an edge where a pair specification
+forbids something). Components share no event and no constraint, so the whole plane's
+supervisor is their product: its state count is the product of theirs and its transition
+count ``Σ_c T_c · Π_{d≠c} S_d`` (exact Python integers).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order
+
+from models.automata import PositionerAutomaton, positioner_automaton, sweep_samples
+from models.collisions import collision_mask, collision_spec, obstacle_mask, obstacle_spec
+from models.focal_plane import FocalPlane
+from models.geometry import clearance
+from supervisor import Automaton, StateLimitError, supcon, sync, trim
+
+__all__ = ["ComponentResult", "CoordinationResult", "ReplayReport", "Schedule",
+           "coordination_supervisor", "replay", "shortest_accepted_string"]
+
+
+@dataclass
+class ComponentResult:
+    """One connected component of the conflict graph and its supervisor."""
+
+    positioners: tuple[int, ...]
+    plant_states: int
+    states: int
+    transitions: int
+    seconds: float
+    status: str                      # "ok", "empty" or "over_limit"
+    reason: str = ""
+    supervisor: Automaton | None = field(default=None, repr=False)
+
+
+@dataclass
+class Schedule:
+    """A complete coordination: event names in order, with the automata that give them a
+    meaning (``replay`` executes it in continuous geometry)."""
+
+    events: list[str]
+    automata: dict[int, PositionerAutomaton] = field(repr=False)
+
+    def __iter__(self):
+        return iter(self.events)
+
+    def __len__(self) -> int:
+        return len(self.events)
+
+
+@dataclass
+class CoordinationResult:
+    """The coordination supervisor of a focal plane (see :func:`coordination_supervisor`).
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``; ``"empty"`` when no complete coordination exists (``reason`` says why);
+        ``"over_limit"`` when a component passed ``max_states`` (``reason`` names it).
+    states, transitions : int
+        Exact sizes of the whole plane's supervisor (0 unless ``status == "ok"``).
+    components : list of ComponentResult
+    largest_component : int
+        Supervisor states of the largest component.
+    modular_states : int
+        Sum of the components' supervisor states.
+    seconds : dict
+        Wall time of ``geometry`` (automata and their regions), ``specs`` (collision tests
+        and spec automata) and ``synthesis``.
+    """
+
+    status: str
+    reason: str
+    states: int
+    transitions: int
+    components: list[ComponentResult]
+    automata: dict[int, PositionerAutomaton] = field(repr=False)
+    seconds: dict = field(default_factory=dict)
+
+    @property
+    def largest_component(self) -> int:
+        return max((c.states for c in self.components), default=0)
+
+    @property
+    def modular_states(self) -> int:
+        return sum(c.states for c in self.components)
+
+    def schedule(self) -> Schedule:
+        """The shortest event string from home to all-at-target (component after component).
+
+        Raises ValueError when the status is not ``"ok"``.
+        """
+        if self.status != "ok":
+            raise ValueError(f"no schedule: the supervisor is {self.status} ({self.reason})")
+        events: list[str] = []
+        for component in self.components:
+            events += shortest_accepted_string(component.supervisor)
+        return Schedule(events, self.automata)
+
+
+def shortest_accepted_string(automaton: Automaton) -> list[str]:
+    """A shortest event string from the initial state to a marked state (breadth-first)."""
+    if automaton.n_states == 0:
+        raise ValueError("an empty automaton accepts nothing")
+    if automaton.marked[automaton.init]:
+        return []
+    graph = csr_matrix((np.ones(automaton.n_transitions), (automaton.src, automaton.dst)),
+                       shape=(automaton.n_states,) * 2)
+    order, predecessor = breadth_first_order(graph, automaton.init, directed=True,
+                                             return_predecessors=True)
+    goal = next((int(s) for s in order if automaton.marked[s]), None)
+    if goal is None:
+        raise ValueError("no marked state is reachable")
+    path = [goal]
+    while path[-1] != automaton.init:
+        path.append(int(predecessor[path[-1]]))
+    path.reverse()
+    events = []
+    offsets = automaton.offsets
+    for u, v in zip(path[:-1], path[1:]):
+        row = slice(offsets[u], offsets[u + 1])
+        k = int(np.flatnonzero(automaton.dst[row] == v)[0])
+        events.append(automaton.events[int(automaton.event[row][k])])
+    return events
+
+
+def _product_counts(components: list[ComponentResult]) -> tuple[int, int]:
+    states = math.prod(c.states for c in components)
+    transitions = sum(c.transitions * (states // c.states) for c in components if c.states)
+    return states, transitions
+
+
+def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
+                            model: str = "path", max_states: int | None = 10_000_000
+                            ) -> CoordinationResult:
+    """Synthesize the coordination supervisor of an assigned focal plane.
+
+    Parameters
+    ----------
+    focal_plane : FocalPlane
+    assignment : Assignment
+        Its final ``poses`` are the targets; free positioners stay home as static obstacles.
+    resolution_deg : float
+        Waypoint resolution of the positioner automata (degrees).
+    model : {"path", "grid"}
+    max_states : int, optional
+        Per component: past it the component is "over_limit" (never a MemoryError).
+
+    Examples
+    --------
+    >>> from models.focal_plane import FocalPlane
+    >>> from models.targets import Targets
+    >>> from assignment import Assignment
+    >>> plane = FocalPlane([[0.0, 0.0], [25.0, 0.0]])
+    >>> field = Targets([[10.0, -4.0], [10.0, 8.0]])       # both reach into the gap
+    >>> a = Assignment.from_pairs(plane, field, [(0, 0), (1, 1)])
+    >>> result = coordination_supervisor(plane, a, resolution_deg=30)
+    >>> result.status, result.components[0].plant_states, result.states, result.transitions
+    ('ok', 208, 127, 300)
+    >>> replay(plane, result.schedule()).collisions
+    []
+    """
+    started = time.perf_counter()
+    assigned = np.flatnonzero(assignment.target_of >= 0).tolist()
+    automata = {i: positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg,
+                                        model) for i in assigned}
+    for a in automata.values():
+        _ = a.region_parts  # build (and cache) the geometry here: timings split cleanly
+    geometry_done = time.perf_counter()
+
+    is_assigned = assignment.target_of >= 0
+    reasons: list[str] = []
+    obstacle_specs: dict[int, Automaton] = {}
+    for i in assigned:
+        static = [j for j in focal_plane.neighbours_of(i).tolist() if not is_assigned[j]]
+        if not static:
+            continue
+        blocked = obstacle_mask(focal_plane, automata[i], static)
+        if blocked[automata[i].target_state]:
+            hit = [j for j in static
+                   if obstacle_mask(focal_plane, automata[i], [j])[automata[i].target_state]]
+            reasons.append(f"target pose of positioner {i} collides with static neighbour "
+                           f"{hit[0]} (at home)")
+        if blocked[automata[i].home_state]:
+            reasons.append(f"home pose of positioner {i} collides with a static neighbour")
+        if blocked.any():
+            obstacle_specs[i] = obstacle_spec(focal_plane, i, automata[i], static)
+    conflicts = nx.Graph()
+    conflicts.add_nodes_from(assigned)
+    pair_specs: dict[tuple[int, int], Automaton] = {}
+    for i, j in focal_plane.neighbours.tolist():
+        if not (is_assigned[i] and is_assigned[j]):
+            continue
+        mask = collision_mask(automata[i], automata[j])
+        if not mask.any():
+            continue
+        if mask[automata[i].target_state, automata[j].target_state]:
+            reasons.append(f"target poses of positioners {i} and {j} collide")
+        conflicts.add_edge(i, j)
+        pair_specs[(i, j)] = collision_spec(focal_plane, i, j, automata[i], automata[j], mask)
+    specs_done = time.perf_counter()
+
+    components: list[ComponentResult] = []
+    status, reason = "ok", ""
+    groups = sorted((sorted(c) for c in nx.connected_components(conflicts)),
+                    key=lambda c: c[0])
+    if reasons:
+        status, reason = "empty", "; ".join(reasons)
+    else:
+        for group in groups:
+            t0 = time.perf_counter()
+            plants = [automata[i].automaton for i in group]
+            specs = [pair_specs[(i, j)] for i, j in pair_specs if i in group]
+            specs += [obstacle_specs[i] for i in group if i in obstacle_specs]
+            plant_states = math.prod(p.n_states for p in plants)
+            try:
+                if specs:
+                    sup = supcon(plants, specs, max_states=max_states)
+                else:  # nothing constrains these positioners: the supervisor is the plant
+                    sup = trim(sync(*plants, max_states=max_states))
+            except StateLimitError as error:
+                components.append(ComponentResult(tuple(group), plant_states, 0, 0,
+                                                  time.perf_counter() - t0, "over_limit",
+                                                  str(error)))
+                status = "over_limit"
+                reason = f"component of positioners {group}: {error}"
+                break
+            seconds = time.perf_counter() - t0
+            if sup.n_states == 0:
+                components.append(ComponentResult(tuple(group), plant_states, 0, 0, seconds,
+                                                  "empty", "no complete coordination", sup))
+                status, reason = "empty", f"no complete coordination of positioners {group}"
+                break
+            components.append(ComponentResult(tuple(group), plant_states, sup.n_states,
+                                              sup.n_transitions, seconds, "ok", "", sup))
+    states, transitions = _product_counts(components) if status == "ok" else (0, 0)
+    done = time.perf_counter()
+    return CoordinationResult(status, reason, states, transitions, components, automata,
+                              dict(geometry=geometry_done - started,
+                                   specs=specs_done - geometry_done,
+                                   synthesis=done - specs_done))
+
+
+@dataclass
+class ReplayReport:
+    """What :func:`replay` saw: the smallest arm clearance (mm), every pair that came closer
+    than ``2 * safety_mm`` (as ``(event index, i, j, clearance)``; index -1 is the start), and
+    whether every positioner ended at its target."""
+
+    min_clearance_mm: float
+    collisions: list[tuple[int, int, int, float]]
+    at_target: bool
+    n_events: int
+
+
+def replay(focal_plane: FocalPlane, schedule: Schedule, step_mm: float = 0.05) -> ReplayReport:
+    """Execute a schedule in continuous geometry and measure clearances.
+
+    Positioners run their automata; between two events every moving positioner may be
+    anywhere on its segment, so a moving positioner is checked at every sample of its sweep
+    (``step_mm`` apart at most, for any arm point) against every sample of each neighbour
+    (moving or at a waypoint; unassigned neighbours at home). Clearances are exact capsule
+    distances (:func:`models.geometry.clearance`), independent of the shapely regions the
+    specifications used.
+    """
+    spec = focal_plane.spec
+    automata = schedule.automata
+    state = {i: a.home_state for i, a in automata.items()}
+    owner = {}
+    for i, a in automata.items():
+        for event in a.automaton.events:
+            owner[event] = i
+    home = focal_plane.home_poses
+
+    def samples_of(i: int) -> np.ndarray:
+        if i not in automata:
+            return home[i][None, :]
+        a = automata[i]
+        move = a.move_of_state[state[i]]
+        if move[0] < 0:
+            return a.waypoints[a.state_region[state[i]]][None, :]
+        return sweep_samples(spec, a.waypoints[move[0]], a.waypoints[move[1]], step_mm)
+
+    def check(i: int, j: int) -> float:
+        si, sj = samples_of(i), samples_of(j)
+        gap = clearance(spec, focal_plane.centers[i], si[:, None, :], focal_plane.centers[j],
+                        sj[None, :, :])
+        return float(np.min(gap))
+
+    minimum, collisions = math.inf, []
+    for i, j in focal_plane.neighbours.tolist():
+        if i in automata or j in automata:
+            gap = check(i, j)
+            minimum = min(minimum, gap)
+            if gap < 2 * spec.safety_mm:
+                collisions.append((-1, i, j, gap))
+    for k, event in enumerate(schedule.events):
+        if event not in owner:
+            raise ValueError(f"event {k} {event!r} belongs to no positioner of the schedule")
+        i = owner[event]
+        automaton = automata[i].automaton
+        e = automaton.event_index(event)
+        row = slice(automaton.offsets[state[i]], automaton.offsets[state[i] + 1])
+        found = np.flatnonzero(automaton.event[row] == e)
+        if found.size == 0:
+            raise ValueError(f"event {k} {event!r} is not possible for positioner {i} in "
+                             f"state {state[i]}")
+        state[i] = int(automaton.dst[row][found[0]])
+        for j in focal_plane.neighbours_of(i).tolist():
+            gap = check(i, j)
+            minimum = min(minimum, gap)
+            if gap < 2 * spec.safety_mm:
+                collisions.append((k, min(i, j), max(i, j), gap))
+    at_target = all(state[i] == a.target_state for i, a in automata.items())
+    return ReplayReport(minimum, collisions, at_target, len(schedule.events))
