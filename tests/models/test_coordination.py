@@ -1,0 +1,348 @@
+"""Positioner automata, collision specifications and coordination supervisors."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from assignment import Assignment, assign
+from assignment.scenarios import fully_assigned
+from models import FocalPlane, Targets, clearance, hex_focal_plane, random_targets
+from models.automata import positioner_automaton, sweep_samples
+from models.collisions import collision_mask, collision_spec, obstacle_spec
+from models.coordination import Schedule, coordination_supervisor, replay
+from supervisor import Automaton, is_controllable, is_nonblocking, supcon, sync
+
+PAIR = FocalPlane([[0.0, 0.0], [25.0, 0.0]])
+
+
+def pair_assignment(xy0, xy1):
+    return Assignment.from_pairs(PAIR, Targets([xy0, xy1]), [(0, 0), (1, 1)])
+
+
+# -- the two-phase path model --------------------------------------------------------------
+
+def test_path_automaton_has_waypoints_and_two_phase_moves():
+    plane = hex_focal_plane(7)
+    p = positioner_automaton(plane, 3, (60.0, -90.0), resolution_deg=15)
+    a = p.automaton
+    k = 6                                   # max(|60 - 0|, |-90 + 180|) / 15
+    assert (a.n_states, a.n_transitions) == (3 * k + 1, 4 * k)
+    assert set(a.controllable_events) == {"fwd_3", "back_3"}
+    assert a.uncontrollable_events == ("arrive_3",)
+    assert a.init == 0 and np.flatnonzero(a.marked).tolist() == [k]
+    assert np.allclose(p.waypoints[0], [0, -180]) and np.allclose(p.waypoints[-1], [60, -90])
+    assert np.allclose(np.diff(p.waypoints, axis=0), [10.0, 15.0])
+
+
+def test_sweep_samples_are_closer_than_the_step():
+    p = positioner_automaton(hex_focal_plane(1), 0, (90.0, -30.0), resolution_deg=20)
+    from models.geometry import forward_kinematics
+    for region in range(p.waypoints.shape[0], p.n_regions):
+        samples = p.region_samples(region)
+        _, tips = forward_kinematics(p.spec, p.center_mm, samples[:, 0], samples[:, 1])
+        assert np.hypot(*np.diff(tips, axis=0).T).max() <= p.step_mm + 1e-12
+        assert p.step_mm < p.spec.safety_mm          # the tip moves less than the margin
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(i=5), "positioner 5 is not in 0..1"),
+    (dict(resolution_deg=0), "resolution_deg must be a positive"),
+    (dict(resolution_deg=-5.0), "resolution_deg must be a positive"),
+    (dict(resolution_deg=360.0), "no path could have an intermediate waypoint"),
+    (dict(target_pose=(0.0, 170.0)), "beta 170.000° is outside the joint limits"),
+    (dict(target_pose=(np.nan, 0.0)), "target pose must be finite"),
+    (dict(model="spline"), "unknown positioner model"),
+])
+def test_bad_automaton_arguments_are_value_errors(kwargs, message):
+    args = dict(i=0, target_pose=(30.0, -60.0), resolution_deg=15.0, model="path")
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=message):
+        positioner_automaton(PAIR, args["i"], args["target_pose"], args["resolution_deg"],
+                             args["model"])
+
+
+def test_assignment_to_an_unreachable_target_is_refused():
+    with pytest.raises(ValueError, match="not reachable"):
+        pair_assignment([0.0, 3.0], [40.0, 0.0])          # dead zone of positioner 0
+
+
+# -- two positioners whose paths cross -------------------------------------------------------
+
+CROSSING = ([-3.38, -10.73], [14.52, -3.05], 18.73)
+
+
+def test_crossing_pair_forbids_exactly_the_colliding_interleavings():
+    """Each positioner has k = 2 steps: 7 states (waypoints 0, 1, 2; moving 3: 0→1, 4: 1→2,
+    5: 1→0, 6: 2→1). Positioner 0 on its first segment (3 or 5) collides with positioner 1 on
+    its second (4 or 6): 4 of the 49 state pairs. Counted by hand: 49 − 4 = 45 states; each of
+    A's and B's 8 transitions appears with each of the other's 7 states (112 product
+    transitions), of which 8 leave and 8 enter the forbidden pairs (none joins two): 96."""
+    xy0, xy1, resolution = CROSSING
+    a = pair_assignment(xy0, xy1)
+    p0 = positioner_automaton(PAIR, 0, a.poses[0], resolution)
+    p1 = positioner_automaton(PAIR, 1, a.poses[1], resolution)
+    assert p0.automaton.n_states == p1.automaton.n_states == 7
+    mask = collision_mask(p0, p1)
+    assert sorted(map(tuple, np.argwhere(mask).tolist())) == [(3, 4), (3, 6), (5, 4), (5, 6)]
+    spec = collision_spec(PAIR, 0, 1, p0, p1)
+    assert (spec.n_states, spec.n_transitions) == (45, 96)
+    result = coordination_supervisor(PAIR, a, resolution_deg=resolution)
+    assert result.status == "ok" and (result.states, result.transitions) == (45, 96)
+    sup = result.components[0].supervisor
+    pairs = {tuple(t[:2]) for t in sup.state_tuples().tolist()}
+    assert not pairs & {(3, 4), (3, 6), (5, 4), (5, 6)}
+    assert len(pairs) == 45
+
+
+def reachable_free_configurations(automata, masks):
+    """Breadth-first search, in plain Python, of the product states reachable through
+    collision-free states only (masks[(i, j)] is the collision matrix of automata i < j)."""
+    keys = sorted(automata)
+    start = tuple(automata[i].automaton.init for i in keys)
+    successors = {i: {} for i in keys}
+    for i in keys:
+        a = automata[i].automaton
+        for s, _, d in a.transitions():
+            successors[i].setdefault(a.state_index(s) if not isinstance(s, int) else s,
+                                     []).append(d)
+
+    def free(state):
+        return not any(masks[(keys[x], keys[y])][state[x], state[y]]
+                       for x in range(len(keys)) for y in range(x + 1, len(keys))
+                       if (keys[x], keys[y]) in masks)
+
+    seen, frontier = {start}, [start]
+    while frontier:
+        nxt = []
+        for state in frontier:
+            for x, i in enumerate(keys):
+                for d in successors[i].get(state[x], []):
+                    new = state[:x] + (d,) + state[x + 1:]
+                    if new not in seen and free(new):
+                        seen.add(new)
+                        nxt.append(new)
+        frontier = nxt
+    return seen
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 10 ** 6), st.sampled_from([30.0, 40.0]))
+def test_pair_supervisor_is_every_reachable_collision_free_configuration(seed, resolution):
+    """With back moves, every configuration reached through collision-free states can undo its
+    moves, so nothing reachable blocks: the supervisor is the reachable free product."""
+    field, a = fully_assigned(PAIR, seed=seed)
+    result = coordination_supervisor(PAIR, a, resolution_deg=resolution)
+    if result.status != "ok" or len(result.components) != 1:
+        return
+    automata = result.automata
+    masks = {(0, 1): collision_mask(automata[0], automata[1])}
+    expected = reachable_free_configurations(automata, masks)
+    sup = result.components[0].supervisor
+    got = {tuple(t[:2]) for t in sup.state_tuples().tolist()}
+    assert got == expected
+
+
+# -- monolithic against components --------------------------------------------------------
+
+@pytest.mark.parametrize("n, seed", [(2, 0), (3, 1), (4, 2), (5, 3), (6, 4), (7, 5), (7, 6)])
+def test_monolithic_supervisor_equals_the_product_of_components(n, seed):
+    plane = hex_focal_plane(n)
+    field, a = fully_assigned(plane, seed=seed)
+    resolution = 90.0 if n >= 6 else 40.0
+    result = coordination_supervisor(plane, a, resolution_deg=resolution)
+    automata = result.automata
+    plants = [automata[i].automaton for i in sorted(automata)]
+    specs = []
+    for i, j in plane.neighbours.tolist():
+        mask = collision_mask(automata[i], automata[j])
+        if mask.any():
+            specs.append(collision_spec(plane, i, j, automata[i], automata[j], mask))
+    monolithic = supcon(plants, specs, max_states=5_000_000) if specs else sync(*plants)
+    if result.status == "ok":
+        assert (monolithic.n_states, monolithic.n_transitions) == (result.states,
+                                                                    result.transitions)
+        assert result.states == math.prod(c.states for c in result.components)
+    else:
+        assert result.status == "empty" and monolithic.n_states == 0
+
+
+# -- what the two phases buy ------------------------------------------------------------------
+
+def one_phase_abstraction(p):
+    """The waypoint graph of a positioner: each move one controllable step, no moving state."""
+    i, k = p.positioner, p.waypoints.shape[0] - 1
+    steps = [(j, f"step_fwd_{i}", j + 1) for j in range(k)] + \
+            [(j + 1, f"step_back_{i}", j) for j in range(k)]
+    return Automaton.from_transitions(steps, 0, [k], controllable=[f"step_fwd_{i}",
+                                                                   f"step_back_{i}"],
+                                      states=range(k + 1))
+
+
+def test_two_phase_model_forbids_what_the_one_phase_abstraction_lets_collide():
+    """The one-phase abstraction (waypoints only, every move a single controllable event, the
+    collision check on waypoint pairs) has a supervisor here, but its coordination sweeps an
+    arm through the neighbour: replayed in continuous geometry, it collides. In the two-phase
+    model a move is a state occupying its swept region and, once started (controllable
+    ``fwd``/``back``), it completes on its own (uncontrollable ``arrive``): the supervisor must
+    refuse to start a move whose sweep meets the neighbour, and here none remains — the
+    two-phase supervisor is empty (smaller than the one-phase one), which is the truth."""
+    a = pair_assignment([6.14, 16.97], [11.48, 7.75])
+    result = coordination_supervisor(PAIR, a, resolution_deg=30)
+    assert result.status == "empty"
+    p0, p1 = (positioner_automaton(PAIR, i, a.poses[i], 30) for i in (0, 1))
+    w0, w1 = p0.waypoints.shape[0], p1.waypoints.shape[0]
+    at_waypoints = collision_mask(p0, p1)[:w0, :w1]
+    one0, one1 = one_phase_abstraction(p0), one_phase_abstraction(p1)
+    product = sync(one0, one1)
+    pairs = product.state_tuples()
+    spec = product.restrict(~at_waypoints[pairs[:, 0], pairs[:, 1]])
+    one_phase = supcon([one0, one1], spec)
+    assert one_phase.n_states > 0
+    # its schedule, moves expanded into their two phases, collides when replayed
+    from models.coordination import shortest_accepted_string
+    events = []
+    for step in shortest_accepted_string(one_phase):
+        kind, i = step.rsplit("_", 1)
+        events += [("fwd_" if kind == "step_fwd" else "back_") + i, f"arrive_{i}"]
+    report = replay(PAIR, Schedule(events, {0: p0, 1: p1}))
+    assert report.at_target and report.collisions
+
+
+def with_controllable_arrivals(automaton: Automaton) -> Automaton:
+    return Automaton(automaton.n_states, automaton.events, np.ones(len(automaton.events), bool),
+                     automaton.src, automaton.event, automaton.dst, automaton.marked,
+                     automaton.init, presorted=True, check=False)
+
+
+@settings(max_examples=20)
+@given(st.integers(0, 10 ** 6))
+def test_uncontrollable_arrivals_never_shrink_the_path_model_supervisor(seed):
+    """Why the supervisor is the reachable free product (docs/coordination.md): a moving state
+    occupies its whole sweep, so an arrival never enters a colliding state, and back moves
+    let every reachable configuration retrace its way home; so no state is ever removed for
+    controllability — making ``arrive`` controllable gives the same supervisor."""
+    plane = hex_focal_plane(3)
+    field, a = fully_assigned(plane, seed=seed)
+    result = coordination_supervisor(plane, a, resolution_deg=40)
+    automata = result.automata
+    plants = [automata[i].automaton for i in sorted(automata)]
+    specs = [collision_spec(plane, i, j, automata[i], automata[j])
+             for i, j in plane.neighbours.tolist()]
+    two_phase = supcon(plants, specs)
+    relaxed = supcon([with_controllable_arrivals(p) for p in plants],
+                     [with_controllable_arrivals(s) for s in specs])
+    assert (two_phase.n_states, two_phase.n_transitions) == (relaxed.n_states,
+                                                              relaxed.n_transitions)
+
+
+# -- the properties on random planes ----------------------------------------------------------
+
+def exact_state_clearance(plane, p, q, step_mm=0.1):
+    """Minimum exact capsule clearance between every state of automaton p and of q."""
+    spec = plane.spec
+    out = np.empty((p.n_regions, q.n_regions))
+    samples_p = [sweep_samples(spec, *(p.waypoints[list(p.segments[r - p.waypoints.shape[0]])]),
+                               step_mm) if r >= p.waypoints.shape[0] else p.waypoints[r][None]
+                 for r in range(p.n_regions)]
+    samples_q = [sweep_samples(spec, *(q.waypoints[list(q.segments[r - q.waypoints.shape[0]])]),
+                               step_mm) if r >= q.waypoints.shape[0] else q.waypoints[r][None]
+                 for r in range(q.n_regions)]
+    for r, sp in enumerate(samples_p):
+        for s, sq in enumerate(samples_q):
+            out[r, s] = np.min(clearance(spec, plane.centers[p.positioner], sp[:, None],
+                                         plane.centers[q.positioner], sq[None, :]))
+    return out[np.ix_(p.state_region, q.state_region)]
+
+
+@st.composite
+def scenarios(draw):
+    n = draw(st.integers(2, 4))
+    seed = draw(st.integers(0, 10 ** 6))
+    plane = hex_focal_plane(n)
+    if draw(st.booleans()):
+        field, a = fully_assigned(plane, seed=seed)
+    else:
+        field = random_targets(plane, n, seed=seed)
+        a = assign(plane, field, draw(st.sampled_from(["oas", "random", "target_based"])),
+                   seed=seed)
+    return plane, a, draw(st.sampled_from([30.0, 40.0, 50.0]))
+
+
+@settings(max_examples=30)
+@given(scenarios())
+def test_supervisor_is_controllable_nonblocking_collision_free_and_replays_clean(case):
+    plane, a, resolution = case
+    result = coordination_supervisor(plane, a, resolution_deg=resolution)
+    assert result.status in ("ok", "empty")
+    if result.status != "ok":
+        assert result.reason
+        return
+    automata = result.automata
+    for component in result.components:
+        group, sup = component.positioners, component.supervisor
+        plant = [automata[i].automaton for i in group]
+        assert is_controllable(plant, sup) and is_nonblocking(sup)
+        states = sup.state_tuples()[:, :len(group)]
+        for x, i in enumerate(group):
+            for y, j in enumerate(group):
+                if i < j and j in plane.neighbours_of(i):
+                    gap = exact_state_clearance(plane, automata[i], automata[j])
+                    assert gap[states[:, x], states[:, y]].min() >= 2 * plane.spec.safety_mm
+    report = replay(plane, result.schedule())
+    assert report.collisions == [] and report.at_target
+
+
+# -- statuses ---------------------------------------------------------------------------------
+
+def test_target_pose_colliding_with_a_static_neighbour_gives_empty_with_the_reason():
+    field = Targets([[20.0, 1.0]])          # positioner 0's ferrule over positioner 1's body
+    a = Assignment.from_pairs(PAIR, field, [(0, 0)])
+    result = coordination_supervisor(PAIR, a, resolution_deg=15)
+    assert result.status == "empty" and result.states == 0
+    assert "target pose of positioner 0 collides with static neighbour 1" in result.reason
+    with pytest.raises(ValueError, match="no schedule"):
+        result.schedule()
+
+
+def test_colliding_target_poses_give_empty_with_the_reason():
+    a = pair_assignment([12.0, 0.5], [13.0, -0.5])
+    result = coordination_supervisor(PAIR, a, resolution_deg=15)
+    assert result.status == "empty"
+    assert "target poses of positioners 0 and 1 collide" in result.reason
+
+
+def test_over_the_state_limit_is_a_status_naming_the_component():
+    xy0, xy1, resolution = CROSSING
+    result = coordination_supervisor(PAIR, pair_assignment(xy0, xy1), resolution_deg=resolution,
+                                     max_states=10)
+    assert result.status == "over_limit" and "component of positioners [0, 1]" in result.reason
+    assert result.components[0].status == "over_limit"
+
+
+def test_unassigned_plane_has_the_one_state_supervisor():
+    a = Assignment.from_pairs(PAIR, Targets(np.zeros((0, 2))), [])
+    result = coordination_supervisor(PAIR, a)
+    assert (result.status, result.states, result.transitions) == ("ok", 1, 0)
+    assert list(result.schedule()) == []
+
+
+def test_grid_model_supervisor_is_controllable_and_replays_clean():
+    xy0, xy1, _ = CROSSING
+    a = pair_assignment(xy0, xy1)
+    result = coordination_supervisor(PAIR, a, resolution_deg=30, model="grid")
+    assert result.status == "ok"
+    sup = result.components[0].supervisor
+    plant = [result.automata[i].automaton for i in (0, 1)]
+    assert is_controllable(plant, sup) and is_nonblocking(sup)
+    report = replay(PAIR, result.schedule())
+    assert report.collisions == [] and report.at_target
+
+
+def test_obstacle_spec_keeps_the_states_clear_of_the_static_neighbour():
+    a = Assignment.from_pairs(PAIR, Targets([[12.0, 3.0]]), [(0, 0)])
+    p0 = positioner_automaton(PAIR, 0, a.poses[0], 10)
+    spec = obstacle_spec(PAIR, 0, p0, [1])
+    assert 0 < spec.n_states <= p0.automaton.n_states
