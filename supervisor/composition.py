@@ -173,6 +173,7 @@ def compose(
         if not new_rows:
             break
         ids, fresh = index.lookup_or_insert(np.concatenate(new_codes))
+        del new_codes, codes, states
         if max_states is not None and len(index) > max_states:
             raise StateLimitError(operation, len(index), max_states)
         # order the level by (source, event): the chunks are event-major, each sorted by
@@ -198,6 +199,7 @@ def compose(
         frontier = fresh
 
     all_codes = index.codes.copy()
+    del index  # the hash table and the store's spare capacity are no longer needed
     n = all_codes.shape[0]
     is_marked = np.ones(n, dtype=bool)
     for k in range(K):
@@ -205,11 +207,15 @@ def compose(
     bad_mask = np.zeros(n, dtype=bool)
     if bad_chunks:
         bad_mask[np.concatenate(bad_chunks)] = True
-    def cat(chunks, dtype):
-        return np.concatenate(chunks) if chunks else np.empty(0, dtype)
+
+    def cat(chunks):  # one array at a time, freeing its chunks: peak +4 bytes per transition
+        out = np.concatenate(chunks) if chunks else np.empty(0, np.int32)
+        chunks.clear()
+        return out
+
+    src, event, dst = cat(src_chunks), cat(event_chunks), cat(dst_chunks)
     automaton = Automaton(
-        n, events, controllable, cat(src_chunks, np.int32), cat(event_chunks, np.int32),
-        cat(dst_chunks, np.int32), is_marked, 0,
+        n, events, controllable, src, event, dst, is_marked, 0,
         product_states=ProductStates(coder, all_codes), name=name, presorted=True, check=False)
     return Composition(automaton, bad_mask)
 

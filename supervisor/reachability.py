@@ -27,10 +27,29 @@ def reachable_mask(n_states: int, heads: np.ndarray, tails: np.ndarray,
     if heads.size == 0:
         mask[seeds] = True
         return mask
-    rows = np.concatenate([np.asarray(heads, np.int32), np.full(seeds.size, n_states, np.int32)])
-    cols = np.concatenate([np.asarray(tails, np.int32), seeds.astype(np.int32)])
-    graph = scipy.sparse.csr_matrix(
-        (np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(n_states + 1, n_states + 1))
+    heads = np.asarray(heads)
+    tails = np.asarray(tails)
+    m = heads.size
+    # CSR rows by head: a stable counting sort unless the heads are sorted already (the
+    # forward edges of an automaton are), plus one virtual row that points at every seed
+    if m > 1 and np.any(heads[1:] < heads[:-1]):
+        order = np.argsort(heads, kind="stable")
+        indices = np.empty(m + seeds.size, dtype=np.int32)
+        np.take(tails, order, out=indices[:m])
+        del order
+    else:
+        indices = np.empty(m + seeds.size, dtype=np.int32)
+        indices[:m] = tails
+    indices[m:] = seeds
+    indptr = np.empty(n_states + 2, dtype=np.int64)
+    indptr[0] = 0
+    np.cumsum(np.bincount(heads, minlength=n_states), out=indptr[1:n_states + 1])
+    indptr[n_states + 1] = m + seeds.size
+    if m + seeds.size < 2 ** 31:
+        indptr = indptr.astype(np.int32)
+    graph = scipy.sparse.csr_matrix(  # float64 data: what csgraph would convert to anyway
+        (np.ones(indices.size, dtype=np.float64), indices, indptr),
+        shape=(n_states + 1, n_states + 1))
     order = breadth_first_order(graph, n_states, directed=True, return_predecessors=False)
     mask[order[order < n_states]] = True
     return mask

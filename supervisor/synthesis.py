@@ -50,14 +50,23 @@ def controllable_nonblocking_states(automaton: Automaton, bad: np.ndarray) -> np
     """
     n = automaton.n_states
     good = ~np.asarray(bad, dtype=bool)
-    uncontrollable_edge = ~automaton.controllable[automaton.event]
-    u_src, u_dst = automaton.src[uncontrollable_edge], automaton.dst[uncontrollable_edge]
     src, dst = automaton.src, automaton.dst
+    uncontrollable = None  # the uncontrollable edges, extracted only once something is removed
     while True:
-        removed = reachable_mask(n, u_dst, u_src, ~good)
-        good_next = ~removed
-        inside = good_next[src] & good_next[dst]
-        good_next = reachable_mask(n, dst[inside], src[inside], automaton.marked & good_next)
+        if good.all():
+            good_next = good.copy()
+        else:
+            if uncontrollable is None:
+                edge = ~automaton.controllable[automaton.event]
+                uncontrollable = (src[edge], dst[edge])
+                del edge
+            good_next = ~reachable_mask(n, uncontrollable[1], uncontrollable[0], ~good)
+        if good_next.all():  # nothing removed: search the whole graph, without copies
+            good_next = reachable_mask(n, dst, src, automaton.marked)
+        else:
+            inside = good_next[src] & good_next[dst]
+            good_next = reachable_mask(n, dst[inside], src[inside],
+                                       automaton.marked & good_next)
         if np.array_equal(good_next, good):
             return good
         good = good_next
