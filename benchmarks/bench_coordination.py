@@ -209,7 +209,7 @@ def main(argv=None) -> int:
                         help="waypoint resolutions in degrees (default 10 15 20; --largest 15)")
     parser.add_argument("--seeds", type=int, default=3, help="scenarios per size and resolution")
     parser.add_argument("--seed", type=int, default=0, help="the scenario of --largest")
-    parser.add_argument("--max-states", type=int, default=200_000_000,
+    parser.add_argument("--max-states", type=int, default=20_000_000,
                         help="per component (a component past it is over_limit)")
     parser.add_argument("--peer-limit", type=int, default=200_000,
                         help="run libFAUDES on components whose plant product is at most this")
@@ -219,6 +219,9 @@ def main(argv=None) -> int:
     parser.add_argument("--budget", type=float, default=600.0,
                         help="--largest stops after a run longer than this (seconds)")
     parser.add_argument("--quick", action="store_true", help="sizes 2..5, 20°, 2 seeds")
+    parser.add_argument("--figure", type=Path,
+                        help="only draw the schedule of one scenario (--sizes N, --seed, first "
+                             "of --resolutions) into this PNG")
     args = parser.parse_args(argv)
     if args.sizes is None:
         args.sizes = ([3, 4, 5, 6, 7, 8] if args.largest else
@@ -229,6 +232,19 @@ def main(argv=None) -> int:
         args.seeds = 2
     print(f"Machine: {platform.machine()}, Python {platform.python_version()}, libFAUDES "
           f"{faudes.Version() if faudes else 'absent'}; {date.today()}")
+    if args.figure:
+        from fibersct.plots import plot_schedule
+        n = args.sizes[0]
+        plane = hex_focal_plane(n)
+        field, assignment = fully_assigned(plane, seed=args.seed)
+        result = coordination_supervisor(plane, assignment, resolution_deg=args.resolutions[0])
+        schedule = result.schedule()
+        plot_schedule(plane, schedule, args.figure, instants=5, targets=field.xy,
+                      title=f"{n} positioners, seed {args.seed}, {args.resolutions[0]:g}°: "
+                            f"{result.states:,} supervisor states, {len(schedule)} events")
+        print(f"{args.figure}: {result.status}, {result.states:,} states, {len(schedule)} "
+              "events")
+        return 0
     if args.largest:
         run_largest(args)
         return 0

@@ -1,7 +1,8 @@
 """The coordination supervisor of an assigned focal plane, its schedule, and its replay.
 
 The supervisor is ``supcon(positioner automata, collision specs)`` computed per connected
-component of the conflict graph (assigned positioners; an edge where a pair specification
+component of the conflict graph (the pair specifications enter as state-pair exclusions,
+equal to the :func:`~models.collisions.collision_spec` automata but cheaper to compose) (assigned positioners; an edge where a pair specification
 forbids something). Components share no event and no constraint, so the whole plane's
 supervisor is their product: its state count is the product of theirs and its transition
 count ``Σ_c T_c · Π_{d≠c} S_d`` (exact Python integers).
@@ -19,7 +20,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
 from models.automata import PositionerAutomaton, positioner_automaton, sweep_samples
-from models.collisions import collision_mask, collision_spec, obstacle_mask, obstacle_spec
+from models.collisions import collision_mask, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
 from supervisor import Automaton, StateLimitError, supcon, sync, trim
@@ -196,7 +197,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
             obstacle_specs[i] = obstacle_spec(focal_plane, i, automata[i], static)
     conflicts = nx.Graph()
     conflicts.add_nodes_from(assigned)
-    pair_specs: dict[tuple[int, int], Automaton] = {}
+    pair_masks: dict[tuple[int, int], np.ndarray] = {}
     for i, j in focal_plane.neighbours.tolist():
         if not (is_assigned[i] and is_assigned[j]):
             continue
@@ -206,7 +207,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         if mask[automata[i].target_state, automata[j].target_state]:
             reasons.append(f"target poses of positioners {i} and {j} collide")
         conflicts.add_edge(i, j)
-        pair_specs[(i, j)] = collision_spec(focal_plane, i, j, automata[i], automata[j], mask)
+        pair_masks[(i, j)] = mask
     specs_done = time.perf_counter()
 
     components: list[ComponentResult] = []
@@ -219,12 +220,16 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         for group in groups:
             t0 = time.perf_counter()
             plants = [automata[i].automaton for i in group]
-            specs = [pair_specs[(i, j)] for i, j in pair_specs if i in group]
-            specs += [obstacle_specs[i] for i in group if i in obstacle_specs]
+            position = {i: x for x, i in enumerate(group)}
+            # pair specifications as state-pair exclusions (TCT's mutex): the composition
+            # then encodes the positioners only, not the pairs
+            exclusions = [(position[i], position[j], mask)
+                          for (i, j), mask in pair_masks.items() if i in position]
+            specs = [obstacle_specs[i] for i in group if i in obstacle_specs]
             plant_states = math.prod(p.n_states for p in plants)
             try:
-                if specs:
-                    sup = supcon(plants, specs, max_states=max_states)
+                if specs or exclusions:
+                    sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
                 else:  # nothing constrains these positioners: the supervisor is the plant
                     sup = trim(sync(*plants, max_states=max_states))
             except StateLimitError as error:

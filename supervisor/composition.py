@@ -82,6 +82,7 @@ def compose(
     max_states: int | None = None,
     expand_bad: bool = True,
     operation: str = "sync",
+    exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
 ) -> Composition:
     """Build the reachable composition of ``components``.
 
@@ -100,6 +101,12 @@ def compose(
         Whether to explore the successors of bad states.
     operation : str
         The name used in a ``StateLimitError``.
+    exclusions : sequence of (k, l, forbidden)
+        State-pair specifications (TCT's ``mutex``): ``forbidden[s, t]`` true means component
+        ``k`` in state ``s`` and component ``l`` in state ``t`` may not coexist. Such states
+        are never created; an event leading into one is disabled, like a spec component
+        disabling it (so with ``roles``, an uncontrollable plant event leading into one makes
+        its source bad). The encoding holds only the components, not the pairs.
     """
     components = list(components)
     roles = [PLANT] * len(components) if roles is None else list(roles)
@@ -113,23 +120,48 @@ def compose(
         return Composition(Automaton.empty(events, controllable).renamed(name), np.zeros(0, bool))
 
     K = len(components)
+    exclusions = [(int(k), int(l), np.asarray(f, dtype=bool)) for k, l, f in exclusions]
+    for k, l, forbidden in exclusions:
+        if not (0 <= k < K and 0 <= l < K and k != l):
+            raise ModelError(f"exclusion between components {k} and {l}: not two distinct "
+                             f"components of {K}")
+        if forbidden.shape != (components[k].n_states, components[l].n_states):
+            raise ModelError(f"exclusion between components {k} and {l}: forbidden has shape "
+                             f"{forbidden.shape}, expected "
+                             f"{(components[k].n_states, components[l].n_states)}")
+    if any(f[components[k].init, components[l].init] for k, l, f in exclusions):
+        return Composition(Automaton.empty(events, controllable).renamed(name), np.zeros(0, bool))
     coder = StateCoder(tuple(a.n_states for a in components))
     local = [{e: i for i, e in enumerate(a.events)} for a in components]
     # per component and local event: where it is enabled, and the change of the code word
-    enabled_at, code_step = [], []
+    enabled_at, code_step, destination = [], [], []
     for k, a in enumerate(components):
         columns = a.table().T
+        destination.append(np.ascontiguousarray(columns))
         enabled_at.append(np.ascontiguousarray(columns >= 0))
         own = np.arange(a.n_states, dtype=np.int64)
         code_step.append((columns.astype(np.int64) - own) * coder.multiplier[k])
     plan = []  # per event: (global index, [(k, local index)] for plant, same for spec)
+    touched = []  # per event: the exclusions whose components the event moves
     for g, e in enumerate(events):
         plant_part = [(k, local[k][e]) for k in range(K) if e in local[k] and roles[k] == PLANT]
         spec_part = [(k, local[k][e]) for k in range(K) if e in local[k] and roles[k] == SPEC]
         plan.append((g, plant_part, spec_part, not controllable[g] and bool(plant_part)))
+        moved = {k: i for k, i in plant_part + spec_part}
+        touched.append([(k, moved.get(k), l, moved.get(l), f) for k, l, f in exclusions
+                        if k in moved or l in moved])
+
+    def excluded(g, states, rows):
+        """Rows (of the frontier) whose successor by event g is an excluded state pair."""
+        out = np.zeros(rows.size, dtype=bool)
+        for k, i, l, j, forbidden in touched[g]:
+            sk = states[k][rows] if i is None else destination[k][i][states[k][rows]]
+            sl = states[l][rows] if j is None else destination[l][j][states[l][rows]]
+            out |= forbidden[sk, sl]
+        return out
     marked = [a.marked for a in components]
 
-    has_spec = SPEC in roles
+    has_spec = SPEC in roles or bool(exclusions)
     index = code_index(coder)
     init_codes = coder.encode(np.array([[a.init for a in components]]))
     index.lookup_or_insert(init_codes)
@@ -142,9 +174,12 @@ def compose(
         if has_spec:
             bad = np.zeros(frontier.size, dtype=bool)
             for g, plant_part, spec_part, uncontrollable in plan:
-                if uncontrollable and spec_part:
+                if uncontrollable and (spec_part or touched[g]):
                     plant_on = _enabled(enabled_at, states, plant_part, frontier.size)
                     spec_on = _enabled(enabled_at, states, spec_part, frontier.size)
+                    if touched[g]:
+                        rows = np.flatnonzero(plant_on & spec_on)
+                        spec_on[rows[excluded(g, states, rows)]] = False
                     bad |= plant_on & ~spec_on
             if bad.any():
                 bad_chunks.append(frontier[bad])
@@ -162,6 +197,8 @@ def compose(
             for k, i in rest:
                 on &= enabled_at[k][i][states[k]]
             rows = np.flatnonzero(on)
+            if touched[g] and rows.size:
+                rows = rows[~excluded(g, states, rows)]
             if rows.size == 0:
                 continue
             successor = codes[rows]

@@ -106,6 +106,26 @@ def mix_rows(codes: np.ndarray) -> np.ndarray:
     return h
 
 
+def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of a multiword code array and the inverse map.
+
+    Sorting by a 64-bit hash of each row (one key) is several times faster than numpy's
+    row-wise unique; equal rows are then adjacent unless two different rows share a hash,
+    which is checked exactly (and falls back to the row-wise unique).
+    """
+    hashes = mix_rows(rows)
+    order = np.argsort(hashes, kind="stable")
+    ordered, ordered_hash = rows[order], hashes[order]
+    first = np.ones(rows.shape[0], dtype=bool)
+    first[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    if np.any(first[1:] & (ordered_hash[1:] == ordered_hash[:-1])):  # a hash collision
+        unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+        return unique, inverse.reshape(-1)
+    inverse = np.empty(rows.shape[0], dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return ordered[first], inverse
+
+
 class _GrowingIndex:
     """What both indices share: the codes in id order, and numbering a batch's new codes.
 
@@ -142,7 +162,7 @@ class _GrowingIndex:
             unique, inverse = np.unique(codes[absent, 0], return_inverse=True)
             unique = unique[:, None]
         else:
-            unique, inverse = np.unique(codes[absent], axis=0, return_inverse=True)
+            unique, inverse = _unique_rows(codes[absent])
         needed = self._size + unique.shape[0]
         if needed > self._store.shape[0]:
             store = np.empty((max(needed, 2 * self._store.shape[0]), self.n_words), np.int64)

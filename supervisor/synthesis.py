@@ -76,6 +76,7 @@ def supcon(
     plant: Automaton | Sequence[Automaton],
     spec: Automaton | Sequence[Automaton],
     max_states: int | None = None,
+    exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
 ) -> Automaton:
     """The supremal controllable sublanguage of Lm(plant) ∩ Lm(spec), as a trim automaton.
 
@@ -90,6 +91,12 @@ def supcon(
     plant, spec : Automaton or list of Automaton
     max_states : int, optional
         Raise :class:`StateLimitError` once the composition reaches more states.
+    exclusions : sequence of (k, l, forbidden)
+        State-pair specifications over plant components ``k`` and ``l`` (indices into the
+        plant list): ``forbidden[s, t]`` true forbids plant ``k`` in state ``s`` together with
+        plant ``l`` in state ``t`` — TCT's ``mutex``. The same as a spec component equal to
+        the product of the two plants without those pairs (every state marked), but the
+        composition encodes only the plants. ``spec`` may then be an empty list.
 
     Returns
     -------
@@ -112,9 +119,18 @@ def supcon(
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
-    plants, specs = _plant_and_spec(plant, spec)
+    if exclusions and not isinstance(spec, Automaton) and len(list(spec)) == 0:
+        plants, specs = _components(plant, "plant"), []
+        union_alphabet(plants)
+    else:
+        plants, specs = _plant_and_spec(plant, spec)
+    for k, l, _ in exclusions:
+        if not (0 <= k < len(plants) and 0 <= l < len(plants)):
+            raise ModelError(f"exclusion ({k}, {l}): both must index plant components "
+                             f"(0..{len(plants) - 1})")
     composition = compose(plants + specs, [PLANT] * len(plants) + [SPEC] * len(specs),
-                          max_states=max_states, expand_bad=False, operation="supcon")
+                          max_states=max_states, expand_bad=False, operation="supcon",
+                          exclusions=exclusions)
     automaton = composition.automaton
     if automaton.n_states == 0:
         return automaton

@@ -2,6 +2,7 @@
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from supervisor import (Automaton, accessible, is_controllable, is_nonblocking, language_equal,
                         language_included, minimize, product, supcon, sync, trim)
@@ -104,3 +105,36 @@ def test_minimize_keeps_blocking_states_apart_from_missing_transitions():
     a = Automaton.from_transitions([(0, "a", 1), (0, "b", 2), (2, "a", 3)], 0, [3], ["a", "b"])
     m = minimize(a)
     assert m.n_states == 4  # 1 is a dead end, 3 is marked: nothing merges
+
+
+# -- state-pair exclusions (TCT's mutex) ---------------------------------------------------
+
+@settings(max_examples=120, deadline=None)
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1))
+def test_exclusions_equal_the_mutex_spec_automaton(case, seed):
+    """supcon(plants, specs, exclusions) equals supcon with the exclusion written out as a spec
+    automaton: the two plants' product without the forbidden pairs, every state marked."""
+    from supervisor import language_equal, sync
+
+    plant, spec = case
+    rng = np.random.default_rng(seed)
+    # a second plant over fresh events, so that the pair interleaves
+    rename = {e: e + "2" for e in plant.events}
+    other = Automaton.from_transitions(
+        [(s, rename[e], d) for s, e, d in plant.transitions()], plant.init,
+        np.flatnonzero(plant.marked).tolist(),
+        controllable=[rename[e] for e in plant.controllable_events],
+        events=[rename[e] for e in plant.events], states=range(plant.n_states))
+    forbidden = rng.random((plant.n_states, other.n_states)) < 0.2
+    pair = sync(plant, other)
+    t = pair.state_tuples()
+    kept = pair.restrict(~forbidden[t[:, 0], t[:, 1]])
+    mutex = Automaton(kept.n_states, kept.events, kept.controllable, kept.src, kept.event,
+                      kept.dst, np.ones(kept.n_states, bool), kept.init, presorted=True,
+                      check=False) if kept.n_states else kept
+    fast = supcon([plant, other], [spec], exclusions=[(0, 1, forbidden)])
+    slow = supcon([plant, other], [spec, mutex]) if mutex.n_states else \
+        Automaton.empty(fast.events, fast.controllable)
+    assert (fast.n_states, fast.n_transitions) == (slow.n_states, slow.n_transitions)
+    if fast.n_states:
+        assert language_equal(fast, slow)
