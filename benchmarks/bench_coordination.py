@@ -161,8 +161,8 @@ def format_row(row):
     if row["peer"] is not None:
         peer_s, ours_s = row["peer"]
         peer = f"{peer_s:.3f} ({peer_s / max(ours_s, 1e-9):.1f}×)"
-    bpt = f"{row['bytes_per_transition']:.0f}" if math.isfinite(row["bytes_per_transition"]) \
-        else "—"
+    bpt = f"{row['bytes_per_transition']:.0f}" if (
+        row["status"] == "ok" and math.isfinite(row["bytes_per_transition"])) else "—"
     return (f"| {row['n']} | {row['resolution']:g} | {row['seed']} | {row['status']} | "
             f"{row['components']} ({row['largest_size']}) | {row['largest_states']:,} | "
             f"{plane} | {row['geometry_s']:.2f} | {row['specs_s']:.2f} | "

@@ -62,6 +62,9 @@ class Composition:
     bad: np.ndarray
 
 
+_FRONTIER_SLICE = 1 << 17  # states expanded at once (their successors are the big temporaries)
+
+
 def _as_list(automata) -> list[Automaton]:
     if len(automata) == 1 and not isinstance(automata[0], Automaton):
         automata = tuple(automata[0])
@@ -165,10 +168,16 @@ def compose(
     index = code_index(coder)
     init_codes = coder.encode(np.array([[a.init for a in components]]))
     index.lookup_or_insert(init_codes)
-    frontier = np.zeros(1, dtype=np.int64)
+    pending = np.zeros(1, dtype=np.int64)  # the breadth-first level being expanded
+    upcoming: list[np.ndarray] = []         # the states found for the next level
     src_chunks, event_chunks, dst_chunks, bad_chunks = [], [], [], []
 
-    while frontier.size:
+    while pending.size or upcoming:
+        if not pending.size:
+            pending, upcoming = np.concatenate(upcoming), []
+        # expand a level a slice at a time: the candidate successors of a slice are the
+        # largest temporaries, so a slice bounds the memory whatever the width of the level
+        frontier, pending = pending[:_FRONTIER_SLICE], pending[_FRONTIER_SLICE:]
         codes = index.codes[frontier]
         states = [coder.component(codes, k) for k in range(K)]
         if has_spec:
@@ -208,7 +217,7 @@ def compose(
             new_event.append(np.full(rows.size, g, dtype=np.int32))
             new_codes.append(successor)
         if not new_rows:
-            break
+            continue
         ids, fresh = index.lookup_or_insert(np.concatenate(new_codes))
         del new_codes, codes, states
         if max_states is not None and len(index) > max_states:
@@ -233,7 +242,8 @@ def compose(
         src_chunks.append(level_src)
         event_chunks.append(level_event)
         dst_chunks.append(level_dst)
-        frontier = fresh
+        if fresh.size:
+            upcoming.append(fresh)
 
     all_codes = index.codes.copy()
     del index  # the hash table and the store's spare capacity are no longer needed
