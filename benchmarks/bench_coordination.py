@@ -10,7 +10,7 @@ is also synthesized by libFAUDES (``Parallel`` of the automata and of the specs,
 ``SupCon``) in the same process when its product is small enough, for the ratio.
 
 ``--largest`` instead synthesizes whole patches as one component (all automata and all pair
-specs at once, at one resolution) for growing sizes, to find the largest explicit supervisor
+exclusions at once, at one resolution) for growing sizes, to find the largest explicit supervisor
 this machine builds within a time and a memory budget.
 
 Run: ``python benchmarks/bench_coordination.py`` (sizes 2–12, 10/15/20°, 3 seeds; a few
@@ -181,13 +181,13 @@ def run_largest(args):
         automata = [positioner_automaton(plane, i, assignment.poses[i], resolution)
                     for i in range(n)]
         plants = [a.automaton for a in automata]
-        specs = []
+        exclusions = []
         for i, j in plane.neighbours.tolist():
             mask = collision_mask(automata[i], automata[j])
             if mask.any():
-                specs.append(collision_spec(plane, i, j, automata[i], automata[j], mask))
+                exclusions.append((i, j, mask))
         try:
-            sup, seconds, mib = peak_added(lambda: supcon(plants, specs,
+            sup, seconds, mib = peak_added(lambda: supcon(plants, [], exclusions=exclusions,
                                                           max_states=args.max_states))
         except StateLimitError as error:
             print(f"| {n} | {resolution:g} | {args.seed} | over {args.max_states:,} "
@@ -208,7 +208,7 @@ def main(argv=None) -> int:
     parser.add_argument("--resolutions", type=float, nargs="+", default=None,
                         help="waypoint resolutions in degrees (default 10 15 20; --largest 15)")
     parser.add_argument("--seeds", type=int, default=3, help="scenarios per size and resolution")
-    parser.add_argument("--seed", type=int, default=0, help="the scenario of --largest")
+    parser.add_argument("--seed", type=int, default=1, help="the scenario of --largest")
     parser.add_argument("--max-states", type=int, default=20_000_000,
                         help="per component (a component past it is over_limit)")
     parser.add_argument("--peer-limit", type=int, default=200_000,

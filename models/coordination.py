@@ -23,7 +23,7 @@ from models.automata import PositionerAutomaton, positioner_automaton, sweep_sam
 from models.collisions import collision_mask, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
-from supervisor import Automaton, StateLimitError, supcon, sync, trim
+from supervisor import Automaton, StateLimitError, supcon
 
 __all__ = ["ComponentResult", "CoordinationResult", "ReplayReport", "Schedule",
            "coordination_supervisor", "replay", "shortest_accepted_string"]
@@ -228,10 +228,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
             specs = [obstacle_specs[i] for i in group if i in obstacle_specs]
             plant_states = math.prod(p.n_states for p in plants)
             try:
-                if specs or exclusions:
-                    sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
-                else:  # nothing constrains these positioners: the supervisor is the plant
-                    sup = trim(sync(*plants, max_states=max_states))
+                sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
             except StateLimitError as error:
                 components.append(ComponentResult(tuple(group), plant_states, 0, 0,
                                                   time.perf_counter() - t0, "over_limit",

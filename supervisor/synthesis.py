@@ -96,7 +96,8 @@ def supcon(
         plant list): ``forbidden[s, t]`` true forbids plant ``k`` in state ``s`` together with
         plant ``l`` in state ``t`` — TCT's ``mutex``. The same as a spec component equal to
         the product of the two plants without those pairs (every state marked), but the
-        composition encodes only the plants. ``spec`` may then be an empty list.
+        composition encodes only the plants. ``spec`` may be an empty list (no spec
+        automaton: with no exclusions either, the result is ``supcon(plant, plant)``).
 
     Returns
     -------
@@ -119,7 +120,7 @@ def supcon(
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
-    if exclusions and not isinstance(spec, Automaton) and len(list(spec)) == 0:
+    if not isinstance(spec, Automaton) and len(list(spec)) == 0:  # no spec components
         plants, specs = _components(plant, "plant"), []
         union_alphabet(plants)
     else:

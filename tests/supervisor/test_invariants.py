@@ -138,3 +138,16 @@ def test_exclusions_equal_the_mutex_spec_automaton(case, seed):
     assert (fast.n_states, fast.n_transitions) == (slow.n_states, slow.n_transitions)
     if fast.n_states:
         assert language_equal(fast, slow)
+
+
+@settings(max_examples=60, deadline=None)
+@given(plant_and_spec())
+def test_supcon_without_spec_is_supcon_of_the_plant_with_itself(case):
+    """No spec: the supremal controllable nonblocking sublanguage of Lm(plant) itself (not the
+    trim plant: an uncontrollable event into a blocking state must be avoided earlier)."""
+    plant, _ = case
+    sup = supcon(plant, [])
+    expected = supcon(plant, plant)
+    assert (sup.n_states, sup.n_transitions) == (expected.n_states, expected.n_transitions)
+    if sup.n_states:
+        assert language_equal(sup, expected)
