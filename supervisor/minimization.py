@@ -6,7 +6,7 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.encoding import mix_rows
-from supervisor.reachability import accessible_mask
+from supervisor.reachability import accessible_mask, group_by_key
 
 __all__ = ["minimize", "equivalence_classes"]
 
@@ -88,12 +88,10 @@ def equivalence_classes(automaton: Automaton) -> np.ndarray:
     size = np.resize(size, capacity)
     pending = np.delete(np.arange(n_blocks), np.argmax(size[:n_blocks]))
 
-    by_dst = np.argsort(automaton.dst, kind="stable")
-    r_src = automaton.src[by_dst]                      # int32, like the automaton's arrays
-    r_event = automaton.event[by_dst]
-    del by_dst
-    r_offsets = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(automaton.dst, minlength=n), out=r_offsets[1:])
+    # reverse CSR: int32 sources, events as small as the alphabet allows
+    event_type = np.int8 if len(automaton.events) <= 127 else np.int32
+    r_offsets, (r_src, r_event) = group_by_key(n, automaton.dst, automaton.src,
+                                               automaton.event.astype(event_type))
     n_events = max(len(automaton.events), 1)
     accumulated = np.zeros(n, dtype=np.uint64)        # signature sums, reset after each round
     hit = np.zeros(n, dtype=bool)

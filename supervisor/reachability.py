@@ -8,15 +8,70 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from supervisor.automaton import Automaton
 
-__all__ = ["accessible", "coaccessible", "trim", "reachable_mask"]
+__all__ = ["accessible", "coaccessible", "trim", "reachable_mask", "group_by_key"]
+
+
+_LEVELS_IN_NUMPY = 512  # breadth-first levels searched with array operations before csgraph
+
+
+def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(starts[i], starts[i] + lengths[i])`` over all i."""
+    total = int(lengths.sum())
+    if total == 0:
+        return np.empty(0, dtype=np.int64)
+    ends = np.cumsum(lengths)
+    return np.arange(total, dtype=np.int64) + np.repeat(starts - (ends - lengths), lengths)
+
+
+_SORT_SLICE = 1 << 20  # edges placed at once by the counting sort (bounds its temporaries)
+
+
+def group_by_key(n_keys: int, keys: np.ndarray, *values: np.ndarray
+                 ) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Stable counting sort of ``values`` by ``keys`` (ints in ``0..n_keys-1``): the CSR row
+    pointer (int64, ``n_keys + 1``) and each value array reordered by key.
+
+    Runs a slice of edges at a time, so that the temporaries are those of one slice, never an
+    int64 order of every element (``np.argsort`` of the whole array would cost 8 bytes per
+    element more than the result).
+    """
+    keys = np.asarray(keys)
+    counts = np.zeros(n_keys, dtype=np.int64)
+    for lo in range(0, keys.size, 4 * _SORT_SLICE):  # bincount casts to int64: by slices
+        counts += np.bincount(keys[lo:lo + 4 * _SORT_SLICE], minlength=n_keys)
+    indptr = np.zeros(n_keys + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    del counts
+    out = [np.empty(keys.size, dtype=np.asarray(v).dtype) for v in values]
+    if keys.size > 1 and not np.any(keys[1:] < keys[:-1]):  # sorted already
+        for o, v in zip(out, values):
+            o[:] = v
+        return indptr, out
+    fill = indptr[:-1].copy()  # next free slot of each key
+    for lo in range(0, keys.size, _SORT_SLICE):
+        k = keys[lo:lo + _SORT_SLICE]
+        order = np.argsort(k, kind="stable")
+        ordered = k[order]
+        first = np.ones(ordered.size, dtype=bool)
+        first[1:] = ordered[1:] != ordered[:-1]
+        starts = np.flatnonzero(first)
+        sizes = np.diff(np.append(starts, ordered.size))
+        slot = fill[ordered] + (np.arange(ordered.size) - np.repeat(starts, sizes))
+        for o, v in zip(out, values):
+            o[slot] = np.asarray(v)[lo:lo + _SORT_SLICE][order]
+        fill[ordered[starts]] += sizes
+    return indptr, out
 
 
 def reachable_mask(n_states: int, heads: np.ndarray, tails: np.ndarray,
                    seeds: np.ndarray) -> np.ndarray:
     """Boolean mask of the states reachable from ``seeds`` along the edges ``heads → tails``.
 
-    One breadth-first search in compiled code from a virtual source joined to every seed, so
-    the cost is linear in the edges whatever the depth of the graph.
+    The edges become an int32 CSR (a counting sort by head, skipped when the heads are
+    sorted already, as an automaton's forward edges are). The search runs level by level
+    with array operations, which needs nothing beyond the CSR; a graph still unfinished
+    after a few hundred levels (a long chain) is finished by one compiled breadth-first
+    search of ``scipy.sparse.csgraph``, linear in the edges whatever the depth.
     """
     seeds = np.asarray(seeds)
     if seeds.dtype == bool:
@@ -24,30 +79,28 @@ def reachable_mask(n_states: int, heads: np.ndarray, tails: np.ndarray,
     mask = np.zeros(n_states, dtype=bool)
     if seeds.size == 0:
         return mask
-    if heads.size == 0:
-        mask[seeds] = True
+    mask[seeds] = True
+    if np.asarray(heads).size == 0:
         return mask
     heads = np.asarray(heads)
     tails = np.asarray(tails)
-    m = heads.size
-    # CSR rows by head: a stable counting sort unless the heads are sorted already (the
-    # forward edges of an automaton are), plus one virtual row that points at every seed
-    if m > 1 and np.any(heads[1:] < heads[:-1]):
-        order = np.argsort(heads, kind="stable")
-        indices = np.empty(m + seeds.size, dtype=np.int32)
-        np.take(tails, order, out=indices[:m])
-        del order
-    else:
-        indices = np.empty(m + seeds.size, dtype=np.int32)
-        indices[:m] = tails
-    indices[m:] = seeds
-    indptr = np.empty(n_states + 2, dtype=np.int64)
-    indptr[0] = 0
-    np.cumsum(np.bincount(heads, minlength=n_states), out=indptr[1:n_states + 1])
-    indptr[n_states + 1] = m + seeds.size
-    if m + seeds.size < 2 ** 31:
-        indptr = indptr.astype(np.int32)
-    graph = scipy.sparse.csr_matrix(  # float64 data: what csgraph would convert to anyway
+    indptr, (indices,) = group_by_key(n_states, heads, tails.astype(np.int32, copy=False))
+    frontier = np.unique(seeds).astype(np.int64)
+    slot = np.empty(n_states, dtype=np.int32)  # deduplicates a level without sorting it
+    for _ in range(_LEVELS_IN_NUMPY):
+        starts = indptr[frontier]
+        reached = indices[_ranges(starts, indptr[frontier + 1] - starts)]
+        reached = reached[~mask[reached]]
+        if reached.size == 0:
+            return mask
+        position = np.arange(reached.size, dtype=np.int32)
+        slot[reached] = position                    # the last write of each state wins
+        frontier = reached[slot[reached] == position].astype(np.int64)
+        mask[frontier] = True
+    # deep graph: one compiled search from a virtual source joined to the current frontier
+    indices = np.concatenate([indices, frontier.astype(np.int32)])
+    indptr = np.concatenate([indptr, [indices.size]])
+    graph = scipy.sparse.csr_matrix(
         (np.ones(indices.size, dtype=np.float64), indices, indptr),
         shape=(n_states + 1, n_states + 1))
     order = breadth_first_order(graph, n_states, directed=True, return_predecessors=False)

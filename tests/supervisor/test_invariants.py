@@ -151,3 +151,14 @@ def test_supcon_without_spec_is_supcon_of_the_plant_with_itself(case):
     assert (sup.n_states, sup.n_transitions) == (expected.n_states, expected.n_transitions)
     if sup.n_states:
         assert language_equal(sup, expected)
+
+
+def test_reachability_on_a_long_chain_goes_past_the_array_levels():
+    """A chain deeper than the levels searched with array operations is finished by csgraph."""
+    from supervisor.reachability import _LEVELS_IN_NUMPY, reachable_mask
+    n = 3 * _LEVELS_IN_NUMPY
+    heads, tails = np.arange(n - 1), np.arange(1, n)
+    assert reachable_mask(n, heads, tails, [0]).all()
+    assert reachable_mask(n, tails, heads, [n - 1]).all()
+    half = reachable_mask(n, heads, tails, [n // 2])
+    assert not half[: n // 2].any() and half[n // 2:].all()
