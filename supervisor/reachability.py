@@ -23,7 +23,8 @@ def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return np.arange(total, dtype=np.int64) + np.repeat(starts - (ends - lengths), lengths)
 
 
-_SORT_SLICE = 1 << 20  # edges placed at once by the counting sort (bounds its temporaries)
+_SORT_SLICE = 1 << 16   # elements placed at once by the counting sort (bounds its temporaries)
+_COUNT_SLICE = 1 << 22  # elements counted at once (each count pass costs the number of keys)
 
 
 def group_by_key(n_keys: int, keys: np.ndarray, *values: np.ndarray
@@ -37,8 +38,8 @@ def group_by_key(n_keys: int, keys: np.ndarray, *values: np.ndarray
     """
     keys = np.asarray(keys)
     counts = np.zeros(n_keys, dtype=np.int64)
-    for lo in range(0, keys.size, 4 * _SORT_SLICE):  # bincount casts to int64: by slices
-        counts += np.bincount(keys[lo:lo + 4 * _SORT_SLICE], minlength=n_keys)
+    for lo in range(0, keys.size, _COUNT_SLICE):  # bincount casts to int64: by slices
+        counts += np.bincount(keys[lo:lo + _COUNT_SLICE], minlength=n_keys)
     indptr = np.zeros(n_keys + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
     del counts
