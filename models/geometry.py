@@ -309,14 +309,15 @@ def clearance(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.nd
     arms_a = arm_segments(spec, center_a, pose_a[..., 0], pose_a[..., 1])
     arms_b = arm_segments(spec, center_b, pose_b[..., 0], pose_b[..., 1])
     radius = np.array([spec.w1_mm, spec.w2_mm]) / 2
-    best = None
-    for i in spec.colliding_arms:
-        for j in spec.colliding_arms:
-            gap = segment_distance(arms_a[..., i, 0, :], arms_a[..., i, 1, :],
-                                   arms_b[..., j, 0, :], arms_b[..., j, 1, :]) \
-                - radius[i] - radius[j]
-            best = gap if best is None else np.minimum(best, gap)
-    return best
+    arms = spec.colliding_arms
+    combos = [(i, j) for i in arms for j in arms]
+    arms_a, arms_b = np.broadcast_arrays(arms_a, arms_b)
+    first = np.stack([arms_a[..., i, :, :] for i, _ in combos], axis=-3)   # (..., c, 2, 2)
+    second = np.stack([arms_b[..., j, :, :] for _, j in combos], axis=-3)
+    gaps = segment_distance(first[..., 0, :], first[..., 1, :], second[..., 0, :],
+                            second[..., 1, :])
+    gaps = gaps - np.array([radius[i] + radius[j] for i, j in combos])
+    return gaps.min(axis=-1)
 
 
 def collides(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.ndarray:

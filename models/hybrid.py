@@ -1,0 +1,284 @@
+"""Hybrid coordination: a decentralized navigation function with a priority layer.
+
+Every assigned positioner follows ``u = −∇ψ`` in joint space (degrees), saturated at its
+joint speeds, with ``ψ`` the attraction to its target pose plus a repulsion from each
+neighbour whose arms come within the avoidance distance (after Makarem et al. 2014; the
+repulsion is written so that it pushes apart — the paper's printed sign attracts). A priority
+layer (after Tao et al. 2018) switches off the attraction of a positioner that is inside the
+zone of a higher-priority neighbour still on its way, and a deadlock detector swaps priorities
+for a while when a positioner stays slow away from its target. A safety brake undoes, within
+the step, any move that would bring two arms closer than the collision distance, so that no
+collision can happen while it is on (it can be switched off to show the collision counter).
+All positioners are advanced together, with array operations over all neighbour pairs.
+
+Formulas (``d`` the capsule clearance of a pair in mm, ``d_c = 2·safety_mm`` the collision
+distance, ``D`` the avoidance distance, ``e = q − q_target`` in degrees):
+
+    u_att = −k_att · e
+    ψ_rep = (1/(d − d_c) − 1/(D − d_c))²  for d_c < d < D, else 0
+    u_rep = −k_rep · ∂ψ_rep/∂q = 2 k_rep (1/(d − d_c) − 1/(D − d_c)) / (d − d_c)² · ∂d/∂q
+
+``∂d/∂q`` is a central difference of the exact clearance. ``u_rep`` increases the clearance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from models.focal_plane import FocalPlane
+from models.geometry import clearance, forward_kinematics, joint_speeds_deg_s
+
+__all__ = ["HybridResult", "simulate"]
+
+
+@dataclass
+class HybridResult:
+    """The outcome of one hybrid coordination run (see :func:`simulate`)."""
+
+    converged: np.ndarray            # bool per positioner (False for free ones)
+    convergence_rate: float          # converged / assigned (1.0 with nothing assigned)
+    time_to_converge: np.ndarray     # seconds per positioner, NaN if it never converged
+    deadlocks: int                   # back-and-forth episodes of blocking neighbour pairs
+    collisions: int                  # collision episodes (a pair going below d_c)
+    collision_pairs: list            # (time, i, j) of each episode
+    steps: int
+    time_s: float
+    final_poses: np.ndarray
+    trajectory: np.ndarray | None = field(default=None, repr=False)
+
+
+def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
+             t_max: float = 30.0, priorities=None, priority_layer: bool = True, seed=None,
+             tolerance_mm: float = 0.1, attraction_gain: float = 40.0,
+             repulsion_gain: float = 2.0, avoidance_mm: float = 2.0,
+             zone_mm: float = 3.0, safety_brake: bool = True, deadlock_window_s: float = 1.0,
+             escape_s: float = 2.0, record: bool = False) -> HybridResult:
+    """Simulate hybrid coordination of every assigned positioner from home to its target.
+
+    Parameters
+    ----------
+    focal_plane : FocalPlane
+    assignment : Assignment
+        Targets (its final ``poses``); free positioners stay home as obstacles.
+    dt : float, optional
+        Control step in seconds (default the spec's, 10 ms for ``PAPER``).
+    t_max : float
+        Time budget in seconds; the run stops earlier once every positioner has converged.
+    priorities : array_like, optional
+        One priority per positioner (larger first), e.g. ``targets.priority`` of the assigned
+        targets; default equal for all. Ties are broken by a seeded order.
+    priority_layer : bool
+        The priority layer on or off.
+    seed : int, optional
+        Breaks ties between equal priorities.
+    tolerance_mm : float
+        Convergence: the ferrule within this distance of its target position.
+    attraction_gain, repulsion_gain : float
+        ``k_att`` (1/s) and ``k_rep``; avoidance_mm: ``D − d_c``, the clearance margin above
+        the collision distance within which neighbours repel; zone_mm: the status zone of the
+        priority layer (clearance margin above the collision distance).
+    safety_brake : bool
+        Undo any move that would collide (on by default).
+    deadlock_window_s, escape_s : float
+        A positioner slower than 2 % of its top speed on average over the window, away from
+        its target, is deadlocked; it then outranks its neighbours for ``escape_s``.
+    record : bool
+        Keep the poses of every step (``trajectory``, shape ``(steps + 1, n, 2)``).
+
+    Raises
+    ------
+    ValueError
+        For ``dt <= 0``, ``t_max <= 0``, an assignment of another focal plane, arms that start
+        in collision (coincident arms: the field is undefined there) or a field that becomes
+        non-finite: the message names the positioners.
+
+    Examples
+    --------
+    >>> from models.focal_plane import hex_focal_plane
+    >>> from models.targets import Targets
+    >>> from assignment import Assignment
+    >>> plane = hex_focal_plane(1)
+    >>> a = Assignment.from_pairs(plane, Targets([[0.0, 20.0]]), [(0, 0)])
+    >>> result = simulate(plane, a, t_max=5)
+    >>> bool(result.converged[0]), result.collisions
+    (True, 0)
+    """
+    spec = focal_plane.spec
+    n = focal_plane.n_positioners
+    dt = spec.dt_s if dt is None else float(dt)
+    if not dt > 0:
+        raise ValueError(f"dt must be positive seconds, got {dt}")
+    if not t_max > 0:
+        raise ValueError(f"t_max must be positive seconds, got {t_max}")
+    if assignment.target_of.shape != (n,):
+        raise ValueError(f"the assignment has {assignment.target_of.size} positioners, the "
+                         f"focal plane {n}: an assignment of another focal plane")
+    assigned = assignment.target_of >= 0
+    target = np.array(assignment.poses, dtype=float)
+    q = np.array(focal_plane.home_poses, dtype=float)
+    speed = joint_speeds_deg_s(spec)
+    centers = focal_plane.centers
+    d_c = 2 * spec.safety_mm
+    pairs = focal_plane.neighbours
+    if pairs.size:
+        pairs = pairs[assigned[pairs[:, 0]] | assigned[pairs[:, 1]]]
+    i_of, j_of = (pairs[:, 0], pairs[:, 1]) if pairs.size else (np.zeros(0, int),) * 2
+    rng = np.random.default_rng(seed)
+    if priorities is None:
+        base = np.ones(n)
+    else:
+        base = np.asarray(priorities, dtype=float).reshape(-1)
+        if base.shape != (n,) or not np.isfinite(base).all():
+            raise ValueError(f"priorities must be {n} finite numbers, one per positioner")
+    # a seeded order among equal priorities: fractional offsets below one priority step
+    priority_of_target = base + rng.permutation(n) / (2.0 * max(n, 1))
+    rank_now = priority_of_target.copy()
+    _, target_ferrule = forward_kinematics(spec, centers, target[:, 0], target[:, 1])
+
+    if pairs.size:  # the field is undefined (infinite repulsion, NaN gradient) inside a collision
+        start = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+        inside = ~np.isfinite(start) | (start < d_c)
+        if inside.any():
+            bad = sorted(set(i_of[inside].tolist()) | set(j_of[inside].tolist()))
+            raise ValueError(f"positioners {bad} start with their arms closer than "
+                             f"{d_c} mm (coincident arms?): the field is undefined; run stopped")
+    steps = int(np.ceil(t_max / dt - 1e-9))
+    window = max(1, int(round(deadlock_window_s / dt)))
+    speed_history = np.zeros((window, n))
+    escape_until = np.full(n, -np.inf)
+    time_to_converge = np.full(n, np.nan)
+    colliding = np.zeros(pairs.shape[0], dtype=bool)
+    collision_pairs: list = []
+    last_reversal = np.full(n, -10 ** 9)
+    counted_until = np.full(pairs.shape[0], -10 ** 9)
+    approaching = np.ones(n, dtype=bool)
+    deadlocks = 0
+    trajectory = [q.copy()] if record else None
+    eps = 0.01  # degrees, for the central differences
+    step = 0
+    for step in range(1, steps + 1):
+        t = step * dt
+        _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
+        at_target = assigned & (np.hypot(*(ferrule - target_ferrule).T) <= tolerance_mm)
+        newly = at_target & np.isnan(time_to_converge)
+        time_to_converge[newly] = t - dt
+        if (at_target | ~assigned).all():
+            step -= 1
+            break
+        error = q - target
+        u = np.where(assigned[:, None], -attraction_gain * error, 0.0)
+        if pairs.size:
+            d = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+            close = d < d_c + avoidance_mm
+            if priority_layer:
+                yielding = _yielding(n, i_of, j_of, d < d_c + zone_mm, rank_now, at_target,
+                                     escape_until, t, assigned)
+                u[yielding] = 0.0
+            if close.any():
+                u += _repulsion(spec, centers, q, i_of[close], j_of[close], d[close], d_c,
+                                avoidance_mm, repulsion_gain, eps, assigned, n)
+        if not np.isfinite(u).all():
+            bad = np.flatnonzero(~np.isfinite(u).all(axis=1)).tolist()
+            raise ValueError(f"the field is not finite at t = {t:.2f} s for positioners {bad} "
+                             "(coincident arms?); run stopped")
+        u = np.clip(u, -speed, speed)
+        u[~assigned] = 0.0
+        proposal = q + u * dt
+        proposal[:, 0] = np.clip(proposal[:, 0], *spec.alpha_limits_deg)
+        proposal[:, 1] = np.clip(proposal[:, 1], *spec.beta_limits_deg)
+        if safety_brake and pairs.size:
+            proposal = _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank_now)
+        velocity = (proposal - q) / dt
+        # deadlocks: both neighbours of a close pair reverse (approach → retreat) together
+        toward = np.einsum("ij,ij->i", velocity, -error)
+        moving = np.abs(velocity).max(axis=1) > 0.02 * speed.min()
+        now_approaching = np.where(moving, toward > 0, approaching)
+        reversed_now = approaching & ~now_approaching & assigned & ~at_target
+        last_reversal[reversed_now] = step
+        approaching = now_approaching
+        if pairs.size:
+            recent = window // 4
+            both = ((step - last_reversal[i_of]) <= recent) & ((step - last_reversal[j_of])
+                                                               <= recent)
+            fresh = both & (np.minimum(last_reversal[i_of], last_reversal[j_of])
+                            > counted_until) & (d < d_c + avoidance_mm)
+            deadlocks += int(np.count_nonzero(fresh))
+            counted_until[fresh] = step
+        # deadlock escape: slow for a whole window, away from the target
+        speed_history[step % window] = np.abs(velocity).max(axis=1) / speed.max()
+        if priority_layer and step >= window:
+            stuck = assigned & ~at_target & (speed_history.mean(axis=0) < 0.02) \
+                & (escape_until < t)
+            escape_until[stuck] = t + escape_s
+        rank_now = np.where(escape_until >= t, priority_of_target + 1e6, priority_of_target)
+        q = proposal
+        if pairs.size:
+            d_new = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+            hit = d_new < d_c
+            onset = hit & ~colliding
+            for p in np.flatnonzero(onset).tolist():
+                collision_pairs.append((t, int(i_of[p]), int(j_of[p])))
+            colliding = hit
+        if record:
+            trajectory.append(q.copy())
+    _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
+    converged = assigned & (np.hypot(*(ferrule - target_ferrule).T) <= tolerance_mm)
+    time_to_converge[~converged] = np.nan
+    n_assigned = int(np.count_nonzero(assigned))
+    return HybridResult(
+        converged=converged,
+        convergence_rate=float(np.count_nonzero(converged) / n_assigned) if n_assigned else 1.0,
+        time_to_converge=time_to_converge, deadlocks=deadlocks,
+        collisions=len(collision_pairs), collision_pairs=collision_pairs, steps=step,
+        time_s=step * dt, final_poses=q,
+        trajectory=np.array(trajectory) if record else None)
+
+
+def _yielding(n, i_of, j_of, in_zone, rank, at_target, escape_until, t, assigned):
+    """Positioners whose attraction is off: inside the zone of a higher-ranked neighbour that
+    is still on its way."""
+    off = np.zeros(n, dtype=bool)
+    lower_i = in_zone & (rank[i_of] < rank[j_of]) & ~at_target[j_of] & assigned[j_of]
+    lower_j = in_zone & (rank[j_of] < rank[i_of]) & ~at_target[i_of] & assigned[i_of]
+    off[i_of[lower_i]] = True
+    off[j_of[lower_j]] = True
+    return off & (escape_until < t)
+
+
+def _repulsion(spec, centers, q, i_of, j_of, d, d_c, avoidance_mm, gain, eps, assigned, n):
+    """Joint velocities (degrees/s) that push every close pair apart."""
+    margin = np.maximum(d - d_c, 1e-3)
+    strength = 2 * gain * (1 / margin - 1 / avoidance_mm) / margin ** 2  # −∂ψ/∂d, > 0
+    u = np.zeros((n, 2))
+    for side, (a, b) in enumerate(((i_of, j_of), (j_of, i_of))):
+        for joint in (0, 1):
+            plus, minus = q[a].copy(), q[a].copy()
+            plus[:, joint] += eps
+            minus[:, joint] -= eps
+            grad = (clearance(spec, centers[a], plus, centers[b], q[b])
+                    - clearance(spec, centers[a], minus, centers[b], q[b])) / (2 * eps)
+            np.add.at(u[:, joint], a, strength * grad)
+    u[~assigned] = 0.0
+    return u
+
+
+def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank):
+    """Undo moves that would collide: the lower-ranked positioner of a violating pair goes
+    back to its pose of the step before, then both if needed, until no pair violates (the
+    previous configuration is collision-free, so this ends)."""
+    before = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+    for attempt in range(8):
+        after = clearance(spec, centers[i_of], proposal[i_of], centers[j_of], proposal[j_of])
+        bad = (after < d_c) & (after < before)
+        if not bad.any():
+            return proposal
+        if attempt < 4:
+            lower = np.where(rank[i_of[bad]] < rank[j_of[bad]], i_of[bad], j_of[bad])
+        else:
+            lower = np.concatenate([i_of[bad], j_of[bad]])
+        proposal[lower] = q[lower]
+    moved = np.unique(np.concatenate([i_of, j_of]))
+    proposal[moved] = q[moved]
+    return proposal
