@@ -109,7 +109,8 @@ class Automaton:
             state_labels = tuple(str(s) for s in state_labels)
             if len(state_labels) != n_states:
                 raise ModelError("state_labels must have one label per state")
-        offsets = np.zeros(n_states + 1, dtype=np.int64)
+        # int32 row pointers while they fit (4 bytes per state less than int64)
+        offsets = np.zeros(n_states + 1, dtype=np.int32 if src.size < 2 ** 31 else np.int64)
         np.cumsum(np.bincount(src, minlength=n_states), out=offsets[1:])
         self._n_states = n_states
         self._events = events
