@@ -24,7 +24,7 @@ import shapely
 
 __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
-    "reachable", "arm_segments", "arm_polygons", "segment_distance", "clearance", "collides", "home_pose", "joint_speeds_deg_s",
+    "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points", "clearance", "clearance_gradient", "collides", "home_pose", "joint_speeds_deg_s",
 ]
 
 _QUAD_SEGS = 16  # arcs of a capsule polygon: 64 segments per circle, 0.005 mm error at r = 4 mm
@@ -268,6 +268,13 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     >>> float(segment_distance([0, 0], [1, 0], [0, 1], [1, 2]))
     1.0
     """
+    point_p, point_q = closest_points(p0, p1, q0, q1)
+    gap = point_p - point_q
+    return np.hypot(gap[..., 0], gap[..., 1])
+
+
+def closest_points(p0, p1, q0, q1) -> tuple[np.ndarray, np.ndarray]:
+    """The closest points of segments ``p0-p1`` and ``q0-q1`` (one on each)."""
     p0, p1, q0, q1 = (np.asarray(x, dtype=float) for x in (p0, p1, q0, q1))
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
     a = np.einsum("...i,...i", d1, d1)
@@ -295,8 +302,7 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
         s = np.where(point_p, 0.0, s)
         t = np.where(point_p, np.where(e > tiny, np.clip(f / np.where(e > tiny, e, 1.0), 0, 1),
                                        0.0), t)
-    closest = (p0 + d1 * s[..., None]) - (q0 + d2 * t[..., None])
-    return np.hypot(closest[..., 0], closest[..., 1])
+    return p0 + d1 * s[..., None], q0 + d2 * t[..., None]
 
 
 def clearance(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.ndarray:
@@ -318,6 +324,69 @@ def clearance(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.nd
                             second[..., 1, :])
     gaps = gaps - np.array([radius[i] + radius[j] for i, j in combos])
     return gaps.min(axis=-1)
+
+
+def _perp(v: np.ndarray) -> np.ndarray:
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def clearance_gradient(spec: PositionerSpec, center_a, pose_a, center_b, pose_b):
+    """:func:`clearance` and its gradient with respect to both poses (mm per degree).
+
+    Returns ``(gap, grad_a, grad_b)``, the gradients of shape ``(..., 2)`` (alpha, beta). The
+    gradient is that of the closest arm pair's distance (envelope theorem): the unit vector
+    between the closest points dotted with how each closest point moves when a joint turns
+    (``perp(point − joint)`` in radians). It is zero where the arms touch (``gap`` at minus
+    the radii: no direction is defined) and one-sided where two arm pairs tie.
+
+    Examples
+    --------
+    >>> gap, ga, gb = clearance_gradient(PAPER, [0, 0], (0, 0), [55, 0], (180, 0))
+    >>> round(float(gap), 3)               # tips 5 mm apart, beta arm radii 2 + 2
+    1.0
+    >>> gap, ga, gb = clearance_gradient(PAPER, [0, 0], (0, 0), [55, 0], (180, 10))
+    >>> bool((ga > 0).all() and (gb > 0).all())   # turning any joint further opens the gap
+    True
+    """
+    pose_a, pose_b = np.asarray(pose_a, dtype=float), np.asarray(pose_b, dtype=float)
+    center_a = np.asarray(center_a, dtype=float)
+    center_b = np.asarray(center_b, dtype=float)
+    arms_a = arm_segments(spec, center_a, pose_a[..., 0], pose_a[..., 1])
+    arms_b = arm_segments(spec, center_b, pose_b[..., 0], pose_b[..., 1])
+    arms_a, arms_b = np.broadcast_arrays(arms_a, arms_b)
+    radius = np.array([spec.w1_mm, spec.w2_mm]) / 2
+    arms = spec.colliding_arms
+    combos = [(i, j) for i in arms for j in arms]
+    first = np.stack([arms_a[..., i, :, :] for i, _ in combos], axis=-3)
+    second = np.stack([arms_b[..., j, :, :] for _, j in combos], axis=-3)
+    point_a, point_b = closest_points(first[..., 0, :], first[..., 1, :], second[..., 0, :],
+                                      second[..., 1, :])
+    between = point_a - point_b
+    distance = np.hypot(between[..., 0], between[..., 1])
+    gaps = distance - np.array([radius[i] + radius[j] for i, j in combos])
+    best = np.argmin(gaps, axis=-1)[..., None]
+    gap = np.take_along_axis(gaps, best, axis=-1)[..., 0]
+    pick = best[..., None]
+    pa = np.take_along_axis(point_a, pick, axis=-2)[..., 0, :]
+    pb = np.take_along_axis(point_b, pick, axis=-2)[..., 0, :]
+    d = np.take_along_axis(distance, best, axis=-1)[..., 0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(d[..., None] > 1e-12, (pa - pb) / d[..., None], 0.0)
+    arm_of_a = np.array([i for i, _ in combos])[best[..., 0]]
+    arm_of_b = np.array([j for _, j in combos])[best[..., 0]]
+    rad = np.pi / 180.0
+    elbow_a = arms_a[..., 1, 0, :]
+    elbow_b = arms_b[..., 1, 0, :]
+    ca = np.broadcast_to(center_a, pa.shape)
+    cb = np.broadcast_to(center_b, pb.shape)
+    grad_a = np.stack([np.einsum("...i,...i", unit, _perp(pa - ca)),
+                       np.where(arm_of_a == 1, np.einsum("...i,...i", unit, _perp(pa - elbow_a)),
+                                0.0)], axis=-1) * rad
+    grad_b = -np.stack([np.einsum("...i,...i", unit, _perp(pb - cb)),
+                        np.where(arm_of_b == 1,
+                                 np.einsum("...i,...i", unit, _perp(pb - elbow_b)), 0.0)],
+                       axis=-1) * rad
+    return gap, grad_a, grad_b
 
 
 def collides(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.ndarray:

@@ -18,7 +18,8 @@ distance, ``D`` the avoidance distance, ``e = q − q_target`` in degrees):
     ψ_rep = (1/(d − d_c) − 1/(D − d_c))²  for d_c < d < D, else 0
     u_rep = −k_rep · ∂ψ_rep/∂q = 2 k_rep (1/(d − d_c) − 1/(D − d_c)) / (d − d_c)² · ∂d/∂q
 
-``∂d/∂q`` is a central difference of the exact clearance. ``u_rep`` increases the clearance.
+``∂d/∂q`` is the analytic gradient of the exact clearance (closest points, envelope theorem).
+``u_rep`` increases the clearance.
 """
 
 from __future__ import annotations
@@ -28,9 +29,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.focal_plane import FocalPlane
-from models.geometry import clearance, forward_kinematics, joint_speeds_deg_s
+from models.geometry import clearance, clearance_gradient, forward_kinematics, joint_speeds_deg_s
 
 __all__ = ["HybridResult", "simulate"]
+
+_REFRESH_STEPS = 50  # every so many steps all pair clearances are recomputed exactly
 
 
 @dataclass
@@ -144,6 +147,10 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
             bad = sorted(set(i_of[inside].tolist()) | set(j_of[inside].tolist()))
             raise ValueError(f"positioners {bad} start with their arms closer than "
                              f"{d_c} mm (coincident arms?): the field is undefined; run stopped")
+    # twice the farthest any arm point can move in one step: pairs farther apart than this
+    # above the collision distance cannot collide within the step
+    reach_mm = 2 * float(np.dot([spec.l1_mm + spec.l2_mm + max(spec.w1_mm, spec.w2_mm) / 2,
+                                 spec.l2_mm + spec.w2_mm / 2], np.radians(speed * dt)))
     steps = int(np.ceil(t_max / dt - 1e-9))
     window = max(1, int(round(deadlock_window_s / dt)))
     speed_history = np.zeros((window, n))
@@ -156,7 +163,6 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     approaching = np.ones(n, dtype=bool)
     deadlocks = 0
     trajectory = [q.copy()] if record else None
-    eps = 0.01  # degrees, for the central differences
     step = 0
     for step in range(1, steps + 1):
         t = step * dt
@@ -170,15 +176,26 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         error = q - target
         u = np.where(assigned[:, None], -attraction_gain * error, 0.0)
         if pairs.size:
-            d = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+            # exact clearances (and gradients) only for the pairs that may be inside the zone;
+            # the others keep a lower bound (the last exact value minus what a step can close)
+            if step % _REFRESH_STEPS == 1:
+                known = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+            near = np.flatnonzero(known < d_c + max(zone_mm, avoidance_mm) + reach_mm)
+            d = known.copy()
+            grad_i = np.zeros((pairs.shape[0], 2))
+            grad_j = np.zeros((pairs.shape[0], 2))
+            if near.size:
+                d[near], grad_i[near], grad_j[near] = clearance_gradient(
+                    spec, centers[i_of[near]], q[i_of[near]], centers[j_of[near]],
+                    q[j_of[near]])
             close = d < d_c + avoidance_mm
             if priority_layer:
                 yielding = _yielding(n, i_of, j_of, d < d_c + zone_mm, rank_now, at_target,
                                      escape_until, t, assigned)
                 u[yielding] = 0.0
             if close.any():
-                u += _repulsion(spec, centers, q, i_of[close], j_of[close], d[close], d_c,
-                                avoidance_mm, repulsion_gain, eps, assigned, n)
+                u += _repulsion(i_of[close], j_of[close], d[close], grad_i[close],
+                                grad_j[close], d_c, avoidance_mm, repulsion_gain, assigned, n)
         if not np.isfinite(u).all():
             bad = np.flatnonzero(~np.isfinite(u).all(axis=1)).tolist()
             raise ValueError(f"the field is not finite at t = {t:.2f} s for positioners {bad} "
@@ -188,8 +205,10 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         proposal = q + u * dt
         proposal[:, 0] = np.clip(proposal[:, 0], *spec.alpha_limits_deg)
         proposal[:, 1] = np.clip(proposal[:, 1], *spec.beta_limits_deg)
+        d_new = None
         if safety_brake and pairs.size:
-            proposal = _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank_now)
+            proposal, d_new, checked = _brake(spec, centers, q, proposal, i_of, j_of, d_c,
+                                              rank_now, d, reach_mm)
         velocity = (proposal - q) / dt
         # deadlocks: both neighbours of a close pair reverse (approach → retreat) together
         toward = np.einsum("ij,ij->i", velocity, -error)
@@ -215,7 +234,11 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         rank_now = np.where(escape_until >= t, priority_of_target + 1e6, priority_of_target)
         q = proposal
         if pairs.size:
-            d_new = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+            if d_new is None:
+                d_new = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+                known = d_new
+            else:  # exact where the brake checked, a lower bound elsewhere
+                known = np.where(checked, d_new, d - reach_mm)
             hit = d_new < d_c
             onset = hit & ~colliding
             for p in np.flatnonzero(onset).tolist():
@@ -247,38 +270,43 @@ def _yielding(n, i_of, j_of, in_zone, rank, at_target, escape_until, t, assigned
     return off & (escape_until < t)
 
 
-def _repulsion(spec, centers, q, i_of, j_of, d, d_c, avoidance_mm, gain, eps, assigned, n):
-    """Joint velocities (degrees/s) that push every close pair apart."""
+def _repulsion(i_of, j_of, d, grad_i, grad_j, d_c, avoidance_mm, gain, assigned, n):
+    """Joint velocities (degrees/s) that push every close pair apart (the analytic gradient
+    of the capsule clearance, :func:`models.geometry.clearance_gradient`)."""
     margin = np.maximum(d - d_c, 1e-3)
     strength = 2 * gain * (1 / margin - 1 / avoidance_mm) / margin ** 2  # −∂ψ/∂d, > 0
     u = np.zeros((n, 2))
-    for side, (a, b) in enumerate(((i_of, j_of), (j_of, i_of))):
-        for joint in (0, 1):
-            plus, minus = q[a].copy(), q[a].copy()
-            plus[:, joint] += eps
-            minus[:, joint] -= eps
-            grad = (clearance(spec, centers[a], plus, centers[b], q[b])
-                    - clearance(spec, centers[a], minus, centers[b], q[b])) / (2 * eps)
-            np.add.at(u[:, joint], a, strength * grad)
+    np.add.at(u, i_of, strength[:, None] * grad_i)
+    np.add.at(u, j_of, strength[:, None] * grad_j)
     u[~assigned] = 0.0
     return u
 
 
-def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank):
+def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
     """Undo moves that would collide: the lower-ranked positioner of a violating pair goes
     back to its pose of the step before, then both if needed, until no pair violates (the
-    previous configuration is collision-free, so this ends)."""
-    before = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+    previous configuration is collision-free, so this ends). Only pairs closer than
+    ``d_c + reach_mm`` (``reach_mm``: the most a step can close a pair's clearance) can
+    violate, so only those are checked. Returns the poses, the clearances of the checked pairs
+    after the step, and which pairs were checked."""
+    checked = before < d_c + reach_mm
+    after = before.copy()
+    candidates = np.flatnonzero(checked)
+    if candidates.size == 0:
+        return proposal, after, checked
+    ci, cj = i_of[candidates], j_of[candidates]
     for attempt in range(8):
-        after = clearance(spec, centers[i_of], proposal[i_of], centers[j_of], proposal[j_of])
-        bad = (after < d_c) & (after < before)
+        now = clearance(spec, centers[ci], proposal[ci], centers[cj], proposal[cj])
+        after[candidates] = now
+        bad = (now < d_c) & (now < before[candidates])
         if not bad.any():
-            return proposal
+            return proposal, after, checked
         if attempt < 4:
-            lower = np.where(rank[i_of[bad]] < rank[j_of[bad]], i_of[bad], j_of[bad])
+            lower = np.where(rank[ci[bad]] < rank[cj[bad]], ci[bad], cj[bad])
         else:
-            lower = np.concatenate([i_of[bad], j_of[bad]])
+            lower = np.concatenate([ci[bad], cj[bad]])
         proposal[lower] = q[lower]
-    moved = np.unique(np.concatenate([i_of, j_of]))
+    moved = np.unique(np.concatenate([ci, cj]))
     proposal[moved] = q[moved]
-    return proposal
+    after[candidates] = clearance(spec, centers[ci], proposal[ci], centers[cj], proposal[cj])
+    return proposal, after, checked
