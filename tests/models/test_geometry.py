@@ -152,3 +152,26 @@ def test_collides_broadcasts_over_pose_arrays():
     assert hits.tolist() == [True, True]
     hits = collides(PAPER, [0, 0], poses, [25, 0], np.array([[0.0, -180.0], [0.0, -180.0]]))
     assert hits.tolist() == [False, True]
+
+
+@settings(max_examples=100)
+@given(st.floats(20, 45), st.floats(-1, 1), alpha, st.floats(-180, 150), alpha,
+       st.floats(-180, 150))
+def test_clearance_gradient_matches_central_differences(dx, dy, a1, b1, a2, b2):
+    from models.geometry import clearance_gradient
+    center_b = np.array([dx, dy * 10])
+    pose_a, pose_b = np.array([a1, b1]), np.array([a2, b2])
+    gap, grad_a, grad_b = clearance_gradient(PAPER, [0, 0], pose_a, center_b, pose_b)
+    assert gap == pytest.approx(float(clearance(PAPER, [0, 0], pose_a, center_b, pose_b)))
+    if gap <= 0:
+        return  # arms touching or overlapping: the closest points are not unique
+    eps = 1e-5
+    for k in range(2):
+        step = np.zeros(2)
+        step[k] = eps
+        da = (clearance(PAPER, [0, 0], pose_a + step, center_b, pose_b)
+              - clearance(PAPER, [0, 0], pose_a - step, center_b, pose_b)) / (2 * eps)
+        db = (clearance(PAPER, [0, 0], pose_a, center_b, pose_b + step)
+              - clearance(PAPER, [0, 0], pose_a, center_b, pose_b - step)) / (2 * eps)
+        assert grad_a[k] == pytest.approx(da, abs=1e-4)
+        assert grad_b[k] == pytest.approx(db, abs=1e-4)

@@ -1,0 +1,103 @@
+"""Hybrid coordination on hexagonal planes, assigned by OAS and by random assignment.
+
+For each plane size and assigner: one field of as many targets as positioners (seeded,
+priorities 1..5), the assignment, and ``models.hybrid.simulate`` for ``--seconds`` simulated
+seconds at the spec's 10 ms step with the priority layer on (priorities from the targets).
+The row reports wall time, positioner-steps per second, convergence rate over the assigned
+positioners, deadlocks, collisions, and — because a positioner whose final pose collides
+with a neighbour's can never arrive — the convergence rate over the assigned positioners whose
+final pose is clear. ``--plot`` writes the fraction converged over time per assigner and size.
+
+There is no external peer for this benchmark: the published MOONS code is a MATLAB/Python
+prototype that is not on the package index; its reported numbers are quoted in docs/hybrid.md.
+
+Run: ``python benchmarks/bench_hybrid.py`` (7, 37, 116, 487 positioners, 30 s; a few minutes)
+or ``--quick``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from assignment import assign, final_pose_collisions  # noqa: E402
+from models import hex_focal_plane, random_targets  # noqa: E402
+from models.hybrid import simulate  # noqa: E402
+
+HEADER = ("| positioners | assigner | assigned | wall s | positioner-steps / s | convergence "
+          "| convergence (clear finals) | deadlocks | collisions |\n"
+          "|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=None,
+                        help="numbers of positioners (default 7 37 116 487)")
+    parser.add_argument("--assigners", nargs="+", default=["oas", "random"])
+    parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--plot", type=Path, help="write convergence over time to this PNG")
+    parser.add_argument("--quick", action="store_true", help="7 and 37 positioners, 10 s")
+    args = parser.parse_args(argv)
+    if args.sizes is None:
+        args.sizes = [7, 37] if args.quick else [7, 37, 116, 487]
+    if args.quick:
+        args.seconds = min(args.seconds, 10.0)
+    print(f"Machine: {platform.machine()}, Python {platform.python_version()}, numpy "
+          f"{np.__version__}; {date.today()}; seed {args.seed}, {args.seconds:g} s simulated")
+    print(HEADER, flush=True)
+    curves = {}
+    for n in args.sizes:
+        plane = hex_focal_plane(n)
+        field = random_targets(plane, n, seed=args.seed)
+        for method in args.assigners:
+            a = assign(plane, field, method, seed=args.seed)
+            priorities = np.where(a.assigned, field.priority[np.maximum(a.target_of, 0)], 0)
+            started = time.perf_counter()
+            result = simulate(plane, a, t_max=args.seconds, priorities=priorities,
+                              seed=args.seed)
+            wall = time.perf_counter() - started
+            blocked = np.zeros(n, dtype=bool)
+            hits = final_pose_collisions(plane, a)
+            blocked[hits.ravel()] = True
+            clear = a.assigned & ~blocked
+            rate_clear = (np.count_nonzero(result.converged & clear) / np.count_nonzero(clear)
+                          if clear.any() else float("nan"))
+            steps = result.steps * int(np.count_nonzero(a.assigned))
+            print(f"| {n} | {method} | {a.n_assigned} | {wall:.2f} | {steps / wall:,.0f} | "
+                  f"{result.convergence_rate:.3f} | {rate_clear:.3f} | {result.deadlocks} | "
+                  f"{result.collisions} |", flush=True)
+            curves[(n, method)] = (np.sort(result.time_to_converge[result.converged]),
+                                   a.n_assigned, result.time_s)
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for (n, method), (times, assigned, end) in curves.items():
+            if assigned == 0:
+                continue
+            t = np.concatenate([[0.0], times, [end]])
+            fraction = np.concatenate([[0.0], np.arange(1, times.size + 1) / assigned,
+                                       [times.size / assigned]])
+            ax.step(t, fraction, where="post", label=f"{method}, {n}",
+                    ls="-" if method == "oas" else "--")
+        ax.set_xlabel("simulated time (s)")
+        ax.set_ylabel("fraction of assigned positioners converged")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=130)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
