@@ -20,14 +20,10 @@ minutes) or ``--quick``; ``python benchmarks/bench_coordination.py --largest``.
 from __future__ import annotations
 
 import argparse
-import ctypes
-import ctypes.util
-import gc
 import math
 import platform
 import statistics
 import sys
-import time
 from datetime import date
 from pathlib import Path
 
@@ -40,66 +36,15 @@ from models.collisions import collision_mask, collision_spec  # noqa: E402
 from models.coordination import coordination_supervisor  # noqa: E402
 from supervisor import StateLimitError, supcon  # noqa: E402
 
-try:
-    import faudes
-    faudes.StateNamesOff()
-except ImportError:
-    faudes = None
-
-try:
-    _malloc_trim = ctypes.CDLL(ctypes.util.find_library("c")).malloc_trim
-except (OSError, AttributeError, TypeError):
-    _malloc_trim = None
-
-
-def _kib(field: str) -> int:
-    for line in open("/proc/self/status"):
-        if line.startswith(field):
-            return int(line.split()[1])
-    return 0
-
-
-def peak_added(function):
-    """(result, seconds, MiB the call added to the peak resident memory)."""
-    gc.collect()
-    if _malloc_trim is not None:
-        _malloc_trim(0)
-    baseline = _kib("VmRSS")
-    try:
-        Path("/proc/self/clear_refs").write_text("5")
-    except OSError:
-        pass
-    started = time.perf_counter()
-    result = function()
-    seconds = time.perf_counter() - started
-    return result, seconds, max(_kib("VmHWM") - baseline, 0) / 1024
-
-
-def to_faudes(a):
-    names = [f"q{k}" for k in range(a.n_states)]
-    delta = [(names[s], a.events[e], names[d]) for s, e, d in zip(
-        a.src.tolist(), a.event.tolist(), a.dst.tolist())]
-    return faudes.System.FromLists(names, list(a.events), list(a.controllable_events), delta,
-                                   [names[a.init]], [names[k] for k in range(a.n_states)
-                                                     if a.marked[k]])
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peer import faudes, faudes_supcon as _faudes_supcon, faudes_sync, peak_added  # noqa: E402
+from peer import to_faudes  # noqa: E402
 
 
 def faudes_supcon(plants, specs):
-    def parallel(components):
-        result = components[0]
-        for c in components[1:]:
-            step = faudes.System()
-            faudes.Parallel(result, c, step)
-            result = step
-        return result
-    plant = parallel([to_faudes(p) for p in plants])
-    spec = parallel([to_faudes(s) for s in specs])
-    faudes.InvProject(spec, plant.Alphabet())
-    for e in plant.ControllableEvents():
-        spec.SetControllable(plant.EventName(e))
-    result = faudes.System()
-    faudes.SupCon(plant, spec, result)
-    return result
+    """libFAUDES on a component: ``Parallel`` of the automata, of the specs, ``SupCon``."""
+    return _faudes_supcon(faudes_sync([to_faudes(p) for p in plants]),
+                          faudes_sync([to_faudes(s) for s in specs]))
 
 
 def component_inputs(plane, result, positioners):

@@ -25,13 +25,9 @@ Run: ``python benchmarks/bench_core.py`` (the full table, about half an hour her
 from __future__ import annotations
 
 import argparse
-import ctypes
-import ctypes.util
-import gc
 import platform
 import statistics
 import sys
-import time
 from datetime import date
 from pathlib import Path
 
@@ -39,11 +35,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from supervisor import Automaton, minimize, supcon, sync  # noqa: E402
 
-try:
-    import faudes
-    faudes.StateNamesOff()
-except ImportError:  # the table then has our columns only
-    faudes = None
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peer import faudes, faudes_supcon, faudes_sync, peak_added, to_faudes  # noqa: E402
 
 
 # -- models -----------------------------------------------------------------------------
@@ -90,66 +83,16 @@ FAMILIES = {"machines": machines_family, "positioners": positioners_family}
 
 # -- the peer -------------------------------------------------------------------------
 
-def to_faudes(a: Automaton):
-    names = [f"q{k}" for k in range(a.n_states)]
-    delta = [(names[s], a.events[e], names[d]) for s, e, d in zip(
-        a.src.tolist(), a.event.tolist(), a.dst.tolist())]
-    return faudes.System.FromLists(names, list(a.events), list(a.controllable_events), delta,
-                                   [names[a.init]], [names[k] for k in range(a.n_states)
-                                                     if a.marked[k]])
-
-
-def faudes_sync(components):
-    result = components[0]
-    for c in components[1:]:
-        step = faudes.System()
-        faudes.Parallel(result, c, step)
-        result = step
-    return result
-
-
-def faudes_supcon(plant, spec):
-    lifted = faudes.System(spec)
-    faudes.InvProject(lifted, plant.Alphabet())
-    for e in plant.ControllableEvents():
-        lifted.SetControllable(plant.EventName(e))
-    result = faudes.System()
-    faudes.SupCon(plant, lifted, result)
-    return result
-
-
 # -- measuring ------------------------------------------------------------------------
-
-try:  # glibc keeps freed heap resident; give it back so that "memory added" is honest
-    _malloc_trim = ctypes.CDLL(ctypes.util.find_library("c")).malloc_trim
-except (OSError, AttributeError, TypeError):
-    _malloc_trim = None
-
-
-def _kib(field: str) -> int:
-    for line in open("/proc/self/status"):
-        if line.startswith(field):
-            return int(line.split()[1])
-    return 0
-
 
 def measure(function, repeats: int, budget: float):
     """Median seconds, peak MiB added, last result; one run only past ``budget`` seconds."""
     times, peaks, result = [], [], None
     for _ in range(repeats):
         result = None
-        gc.collect()
-        if _malloc_trim is not None:
-            _malloc_trim(0)
-        baseline = _kib("VmRSS")
-        try:
-            Path("/proc/self/clear_refs").write_text("5")
-        except OSError:
-            pass
-        started = time.perf_counter()
-        result = function()
-        times.append(time.perf_counter() - started)
-        peaks.append(max(_kib("VmHWM") - baseline, 0) / 1024)
+        result, seconds, mib = peak_added(function)
+        times.append(seconds)
+        peaks.append(mib)
         if times[-1] > budget:
             break
     return statistics.median(times), max(peaks), result, len(times)
