@@ -24,7 +24,7 @@ import shapely
 
 __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
-    "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points", "clearance", "clearance_gradient", "collides", "home_pose", "joint_speeds_deg_s",
+    "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points", "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose", "joint_speeds_deg_s",
 ]
 
 _QUAD_SEGS = 16  # arcs of a capsule polygon: 64 segments per circle, 0.005 mm error at r = 4 mm
@@ -314,16 +314,8 @@ def clearance(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.nd
     pose_a, pose_b = np.asarray(pose_a, dtype=float), np.asarray(pose_b, dtype=float)
     arms_a = arm_segments(spec, center_a, pose_a[..., 0], pose_a[..., 1])
     arms_b = arm_segments(spec, center_b, pose_b[..., 0], pose_b[..., 1])
-    radius = np.array([spec.w1_mm, spec.w2_mm]) / 2
-    arms = spec.colliding_arms
-    combos = [(i, j) for i in arms for j in arms]
     arms_a, arms_b = np.broadcast_arrays(arms_a, arms_b)
-    first = np.stack([arms_a[..., i, :, :] for i, _ in combos], axis=-3)   # (..., c, 2, 2)
-    second = np.stack([arms_b[..., j, :, :] for _, j in combos], axis=-3)
-    gaps = segment_distance(first[..., 0, :], first[..., 1, :], second[..., 0, :],
-                            second[..., 1, :])
-    gaps = gaps - np.array([radius[i] + radius[j] for i, j in combos])
-    return gaps.min(axis=-1)
+    return segments_clearance(spec, arms_a, arms_b)
 
 
 def _perp(v: np.ndarray) -> np.ndarray:
@@ -349,21 +341,32 @@ def clearance_gradient(spec: PositionerSpec, center_a, pose_a, center_b, pose_b)
     True
     """
     pose_a, pose_b = np.asarray(pose_a, dtype=float), np.asarray(pose_b, dtype=float)
-    center_a = np.asarray(center_a, dtype=float)
-    center_b = np.asarray(center_b, dtype=float)
     arms_a = arm_segments(spec, center_a, pose_a[..., 0], pose_a[..., 1])
     arms_b = arm_segments(spec, center_b, pose_b[..., 0], pose_b[..., 1])
     arms_a, arms_b = np.broadcast_arrays(arms_a, arms_b)
+    return segments_clearance(spec, arms_a, arms_b, gradient=True)
+
+
+def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndarray,
+                       gradient: bool = False):
+    """Capsule clearance of arms given as segments (``(..., 2, 2, 2)``, as from
+    :func:`arm_segments`), optionally with the gradient of :func:`clearance_gradient`.
+
+    For many pairs of few positioners, compute each positioner's segments once and pass them
+    gathered by pair: the kinematics then run once per positioner, not once per pair.
+    """
     radius = np.array([spec.w1_mm, spec.w2_mm]) / 2
     arms = spec.colliding_arms
     combos = [(i, j) for i in arms for j in arms]
-    first = np.stack([arms_a[..., i, :, :] for i, _ in combos], axis=-3)
-    second = np.stack([arms_b[..., j, :, :] for _, j in combos], axis=-3)
+    first = arms_a[..., [i for i, _ in combos], :, :]
+    second = arms_b[..., [j for _, j in combos], :, :]
     point_a, point_b = closest_points(first[..., 0, :], first[..., 1, :], second[..., 0, :],
                                       second[..., 1, :])
     between = point_a - point_b
     distance = np.hypot(between[..., 0], between[..., 1])
     gaps = distance - np.array([radius[i] + radius[j] for i, j in combos])
+    if not gradient:
+        return gaps.min(axis=-1)
     best = np.argmin(gaps, axis=-1)[..., None]
     gap = np.take_along_axis(gaps, best, axis=-1)[..., 0]
     pick = best[..., None]
@@ -375,18 +378,18 @@ def clearance_gradient(spec: PositionerSpec, center_a, pose_a, center_b, pose_b)
     arm_of_a = np.array([i for i, _ in combos])[best[..., 0]]
     arm_of_b = np.array([j for _, j in combos])[best[..., 0]]
     rad = np.pi / 180.0
-    elbow_a = arms_a[..., 1, 0, :]
-    elbow_b = arms_b[..., 1, 0, :]
-    ca = np.broadcast_to(center_a, pa.shape)
-    cb = np.broadcast_to(center_b, pb.shape)
-    grad_a = np.stack([np.einsum("...i,...i", unit, _perp(pa - ca)),
-                       np.where(arm_of_a == 1, np.einsum("...i,...i", unit, _perp(pa - elbow_a)),
-                                0.0)], axis=-1) * rad
-    grad_b = -np.stack([np.einsum("...i,...i", unit, _perp(pb - cb)),
-                        np.where(arm_of_b == 1,
-                                 np.einsum("...i,...i", unit, _perp(pb - elbow_b)), 0.0)],
-                       axis=-1) * rad
-    return gap, grad_a, grad_b
+    center_a, elbow_a = arms_a[..., 0, 0, :], arms_a[..., 1, 0, :]
+    center_b, elbow_b = arms_b[..., 0, 0, :], arms_b[..., 1, 0, :]
+
+    def turning(point, center, elbow, arm):
+        """d(unit · point)/d(alpha, beta) for a point on the given arm."""
+        about_alpha = np.einsum("...i,...i", unit, _perp(point - center))
+        about_beta = np.where(arm == 1, np.einsum("...i,...i", unit, _perp(point - elbow)),
+                              0.0)
+        return np.stack([about_alpha, about_beta], axis=-1) * rad
+
+    return gap, turning(pa, center_a, elbow_a, arm_of_a), -turning(pb, center_b, elbow_b,
+                                                                    arm_of_b)
 
 
 def collides(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.ndarray:

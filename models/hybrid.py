@@ -29,7 +29,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.focal_plane import FocalPlane
-from models.geometry import clearance, clearance_gradient, forward_kinematics, joint_speeds_deg_s
+from models.geometry import (
+    arm_segments, clearance, forward_kinematics, joint_speeds_deg_s, segments_clearance,
+)
 
 __all__ = ["HybridResult", "simulate"]
 
@@ -178,16 +180,16 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         if pairs.size:
             # exact clearances (and gradients) only for the pairs that may be inside the zone;
             # the others keep a lower bound (the last exact value minus what a step can close)
+            segments = arm_segments(spec, centers, q[:, 0], q[:, 1])  # once per positioner
             if step % _REFRESH_STEPS == 1:
-                known = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+                known = segments_clearance(spec, segments[i_of], segments[j_of])
             near = np.flatnonzero(known < d_c + max(zone_mm, avoidance_mm) + reach_mm)
             d = known.copy()
             grad_i = np.zeros((pairs.shape[0], 2))
             grad_j = np.zeros((pairs.shape[0], 2))
             if near.size:
-                d[near], grad_i[near], grad_j[near] = clearance_gradient(
-                    spec, centers[i_of[near]], q[i_of[near]], centers[j_of[near]],
-                    q[j_of[near]])
+                d[near], grad_i[near], grad_j[near] = segments_clearance(
+                    spec, segments[i_of[near]], segments[j_of[near]], gradient=True)
             close = d < d_c + avoidance_mm
             if priority_layer:
                 yielding = _yielding(n, i_of, j_of, d < d_c + zone_mm, rank_now, at_target,
@@ -235,7 +237,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         q = proposal
         if pairs.size:
             if d_new is None:
-                d_new = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+                segments = arm_segments(spec, centers, q[:, 0], q[:, 1])
+                d_new = segments_clearance(spec, segments[i_of], segments[j_of])
                 known = d_new
             else:  # exact where the brake checked, a lower bound elsewhere
                 known = np.where(checked, d_new, d - reach_mm)
@@ -295,8 +298,9 @@ def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
     if candidates.size == 0:
         return proposal, after, checked
     ci, cj = i_of[candidates], j_of[candidates]
+    segments = arm_segments(spec, centers, proposal[:, 0], proposal[:, 1])
+    now = segments_clearance(spec, segments[ci], segments[cj])
     for attempt in range(8):
-        now = clearance(spec, centers[ci], proposal[ci], centers[cj], proposal[cj])
         after[candidates] = now
         bad = (now < d_c) & (now < before[candidates])
         if not bad.any():
@@ -305,7 +309,14 @@ def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
             lower = np.where(rank[ci[bad]] < rank[cj[bad]], ci[bad], cj[bad])
         else:
             lower = np.concatenate([ci[bad], cj[bad]])
+        lower = np.unique(lower)
         proposal[lower] = q[lower]
+        segments[lower] = arm_segments(spec, centers[lower], proposal[lower, 0],
+                                       proposal[lower, 1])
+        reverted = np.zeros(centers.shape[0], dtype=bool)
+        reverted[lower] = True
+        affected = np.flatnonzero(reverted[ci] | reverted[cj])  # only these pairs changed
+        now[affected] = segments_clearance(spec, segments[ci[affected]], segments[cj[affected]])
     moved = np.unique(np.concatenate([ci, cj]))
     proposal[moved] = q[moved]
     after[candidates] = clearance(spec, centers[ci], proposal[ci], centers[cj], proposal[cj])
