@@ -6,22 +6,11 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.encoding import mix_rows
-from supervisor.reachability import accessible_mask, group_by_key
+from supervisor.reachability import accessible_mask, concatenated_ranges, group_by_key
 
 __all__ = ["minimize", "equivalence_classes"]
 
 _EDGE_CHUNK = 1 << 16  # reverse edges handled at once in a refinement round (bounds temporaries)
-
-
-def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Concatenation of ``arange(starts[i], starts[i] + lengths[i])`` over all i."""
-    lengths = np.asarray(lengths, dtype=np.int64)
-    total = int(lengths.sum())
-    if total == 0:
-        return np.empty(0, dtype=np.int64)
-    ends = np.cumsum(lengths)
-    shift = np.repeat(np.asarray(starts, np.int64) - (ends - lengths), lengths)
-    return np.arange(total, dtype=np.int64) + shift
 
 
 def _initial_blocks(automaton: Automaton) -> np.ndarray:
@@ -97,7 +86,7 @@ def equivalence_classes(automaton: Automaton) -> np.ndarray:
     hit = np.zeros(n, dtype=bool)
 
     while pending.size:
-        splitter_states = elements[_ranges(start[pending], size[pending])]
+        splitter_states = elements[concatenated_ranges(start[pending], size[pending])]
         degree = r_offsets[splitter_states + 1] - r_offsets[splitter_states]
         if not degree.any():
             break
@@ -107,7 +96,7 @@ def equivalence_classes(automaton: Automaton) -> np.ndarray:
                                                            _EDGE_CHUNK), side="right")
         for part in np.split(np.arange(splitter_states.size), cut):
             states, part_degree = splitter_states[part], degree[part]
-            edges = _ranges(r_offsets[states], part_degree)
+            edges = concatenated_ranges(r_offsets[states], part_degree)
             predecessor = r_src[edges]
             key = np.repeat(block_of[states], part_degree)
             key *= n_events
@@ -153,7 +142,7 @@ def equivalence_classes(automaton: Automaton) -> np.ndarray:
         block_of[moved_states] = new_ids[np.searchsorted(fresh_groups, moved_group[~is_keeper])]
 
         # rewrite the element ranges of the split blocks so that every block is contiguous
-        positions = _ranges(start[split_blocks], size[split_blocks])
+        positions = concatenated_ranges(start[split_blocks], size[split_blocks])
         members = elements[positions]
         range_rank = np.repeat(np.arange(split_blocks.size), size[split_blocks])
         order = np.lexsort((block_of[members], range_rank))

@@ -8,19 +8,29 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from supervisor.automaton import Automaton
 
-__all__ = ["accessible", "coaccessible", "trim", "reachable_mask", "group_by_key"]
+__all__ = ["accessible", "coaccessible", "trim", "reachable_mask", "group_by_key",
+           "concatenated_ranges"]
 
 
 _LEVELS_IN_NUMPY = 512  # breadth-first levels searched with array operations before csgraph
 
 
-def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Concatenation of ``arange(starts[i], starts[i] + lengths[i])`` over all i."""
+def concatenated_ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(starts[i], starts[i] + lengths[i])`` over all i (int64):
+    the edge indices of CSR rows, for instance.
+
+    Examples
+    --------
+    >>> concatenated_ranges(np.array([5, 0]), np.array([2, 3])).tolist()
+    [5, 6, 0, 1, 2]
+    """
+    lengths = np.asarray(lengths, dtype=np.int64)
     total = int(lengths.sum())
     if total == 0:
         return np.empty(0, dtype=np.int64)
     ends = np.cumsum(lengths)
-    return np.arange(total, dtype=np.int64) + np.repeat(starts - (ends - lengths), lengths)
+    shift = np.repeat(np.asarray(starts, np.int64) - (ends - lengths), lengths)
+    return np.arange(total, dtype=np.int64) + shift
 
 
 _SORT_SLICE = 1 << 16   # elements placed at once by the counting sort (bounds its temporaries)
@@ -90,7 +100,7 @@ def reachable_mask(n_states: int, heads: np.ndarray, tails: np.ndarray,
     slot = np.empty(n_states, dtype=np.int32)  # deduplicates a level without sorting it
     for _ in range(_LEVELS_IN_NUMPY):
         starts = indptr[frontier]
-        reached = indices[_ranges(starts, indptr[frontier + 1] - starts)]
+        reached = indices[concatenated_ranges(starts, indptr[frontier + 1] - starts)]
         reached = reached[~mask[reached]]
         if reached.size == 0:
             return mask
