@@ -197,7 +197,7 @@ def compose(
                     frontier, codes = frontier[good], codes[good]
                     states = [s[good] for s in states]
         new_rows, new_event, new_codes = [], [], []
-        for g, plant_part, spec_part, _ in plan:
+        for g, plant_part, spec_part, uncontrollable in plan:
             part = plant_part + spec_part
             if not part:
                 continue
@@ -206,7 +206,10 @@ def compose(
             for k, i in rest:
                 on &= enabled_at[k][i][states[k]]
             rows = np.flatnonzero(on)
-            if touched[g] and rows.size:
+            # an uncontrollable plant event into an excluded pair made its source bad above, so
+            # with bad states dropped from the frontier there is nothing left to exclude
+            already_checked = uncontrollable and has_spec and not expand_bad
+            if touched[g] and rows.size and not already_checked:
                 rows = rows[~excluded(g, states, rows)]
             if rows.size == 0:
                 continue
