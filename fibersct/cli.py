@@ -1,4 +1,4 @@
-"""The ``fibersct`` command line."""
+"""The ``fibersct`` command line: the study (``states``, ``hybrid``), ``assign`` and ``synth``."""
 
 from __future__ import annotations
 
@@ -7,9 +7,21 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
 
 import supervisor
+from assignment import ASSIGNERS
+from fibersct.metrics import summarize
+from fibersct.report import format_summary, write_summary
+from fibersct.results import ResultsDirectory, StudyError
+from fibersct.runner import default_jobs, run_tasks
+from fibersct.scenarios import DEFAULT_ASSIGNERS, HybridStudy, StatesStudy
 from supervisor import FormatError, ModelError, StateLimitError
+
+PAPER_SCENARIOS = 50
+PAPER_POPULATIONS = {"states": (2, 3, 4, 5, 6, 7), "hybrid": (7, 37, 116, 487)}
 
 
 def _synth(args: argparse.Namespace) -> int:
@@ -44,14 +56,254 @@ def _synth(args: argparse.Namespace) -> int:
     return 0
 
 
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error message (no usage block) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{value} must be positive")
+    return value
+
+
+def _study_from(args: argparse.Namespace):
+    command = args.command
+    populations = args.populations or (PAPER_POPULATIONS[command] if args.paper else None)
+    scenarios = args.scenarios or (PAPER_SCENARIOS if args.paper else None)
+    options = dict(assigners=tuple(args.assigners or
+                                   (tuple(ASSIGNERS) if args.paper else DEFAULT_ASSIGNERS)),
+                   seed=args.seed, targets_per_positioner=args.targets_per_positioner)
+    if populations:
+        options["populations"] = tuple(populations)
+    if scenarios:
+        options["scenarios"] = scenarios
+    if command == "states":
+        return StatesStudy(resolution_deg=args.resolution, model=args.model,
+                           max_states=args.max_states, **options)
+    return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities, **options)
+
+
+def _study(args: argparse.Namespace) -> int:
+    try:
+        study = _study_from(args)
+    except ValueError as error:
+        raise StudyError(str(error)) from None
+    out = Path(args.out or f"fibersct_results/{args.command}")
+    store = ResultsDirectory(out, study.as_dict(), resume=args.resume, force=args.force)
+    tasks = study.tasks()
+    todo = [t for t in tasks if t.key not in store.done]
+    quiet = args.format == "json" or not sys.stderr.isatty()
+    from tqdm import tqdm
+
+    progress = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="task",
+                    desc=f"fibersct {args.command}", disable=quiet, file=sys.stderr,
+                    dynamic_ncols=True)
+
+    def record(result: dict) -> None:
+        store.append(result)
+        progress.update()
+
+    try:
+        run_tasks(study, todo, record, jobs=args.jobs, scheduler=args.scheduler)
+    except KeyboardInterrupt:
+        progress.close()
+        print(f"fibersct {args.command}: interrupted; {len(store.done)} of {len(tasks)} tasks "
+              f"are saved in {store.results_file}; rerun with --resume to finish",
+              file=sys.stderr)
+        return 130
+    except Exception as error:  # a worker died or a task failed: what finished is saved
+        progress.close()
+        print(f"fibersct {args.command}: error: {type(error).__name__}: {error}; "
+              f"{len(store.done)} of {len(tasks)} tasks are saved in {store.results_file}; "
+              "rerun with --resume to continue", file=sys.stderr)
+        return 1
+    progress.close()
+    from fibersct.plots import plot_metric  # matplotlib: only when there is something to draw
+
+    rows = summarize(args.command, [store.records[t.key] for t in tasks])
+    files = write_summary(args.command, rows, out)
+    if args.command == "states":
+        files.append(plot_metric(rows, "states", out / "states.png",
+                                 "coordination supervisor states", log=True))
+    else:
+        files.append(plot_metric(rows, "convergence_rate", out / "convergence.png",
+                                 "convergence rate"))
+        files.append(plot_metric(rows, "deadlocks", out / "deadlocks.png", "deadlocks"))
+    sys.stdout.write(format_summary(args.command, rows, args.format))
+    if args.format == "table":
+        print(f"\n{len(tasks)} tasks in {store.results_file}; summary and plots: "
+              + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _assign(args: argparse.Namespace) -> int:
+    from assignment import assign, assignment_metrics
+    from assignment.metrics import final_pose_collisions
+    from fibersct.plots import plot_assignments
+    from models import FocalPlane, Targets, hex_focal_plane, random_targets
+
+    try:
+        plane = FocalPlane.from_csv(args.plane) if args.plane else hex_focal_plane(
+            args.positioners)
+        if args.targets:
+            field = Targets.from_csv(args.targets)
+        else:
+            field = random_targets(plane, max(1, round(args.targets_per_positioner
+                                                      * plane.n_positioners)), seed=args.seed)
+    except ValueError as error:
+        raise StudyError(str(error)) from None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, assignments, collisions = [], {}, {}
+    for method in args.assigners or list(ASSIGNERS):
+        started = time.perf_counter()
+        a = assign(plane, field, method, seed=args.seed)
+        seconds = time.perf_counter() - started
+        assignments[method] = a
+        collisions[method] = np.unique(final_pose_collisions(plane, a)).tolist()
+        rows.append(dict(assigner=method, **assignment_metrics(plane, field, a).as_dict(),
+                         seconds=round(seconds, 6)))
+    figure = plot_assignments(plane, field, assignments, out / "assign.png", collisions)
+    keys = ["assigner", "n_assigned", "completeness", "weighted_completeness",
+            "mean_travel_mm", "spread_mm", "final_collisions", "seconds"]
+    (out / "metrics.csv").write_text(format_summary("", rows, "csv"))
+    if args.format == "json":
+        sys.stdout.write(format_summary("", rows, "json"))
+    elif args.format == "csv":
+        sys.stdout.write(format_summary("", rows, "csv"))
+    else:
+        cells = [[f"{r[k]:.3f}" if isinstance(r[k], float) else str(r[k]) for k in keys]
+                 for r in rows]
+        widths = [max(len(k), *(len(c[x]) for c in cells)) for x, k in enumerate(keys)]
+        print("  ".join(k.rjust(w) if x else k.ljust(w) for x, (k, w)
+                        in enumerate(zip(keys, widths))))
+        for c in cells:
+            print("  ".join(v.rjust(w) if x else v.ljust(w) for x, (v, w)
+                            in enumerate(zip(c, widths))))
+        print(f"\n{plane.n_positioners} positioners, {len(field)} targets; figure: {figure}, "
+              f"metrics: {out / 'metrics.csv'}")
+    return 0
+
+
+def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) -> None:
+    parser.add_argument("--populations", type=_positive_int, nargs="+", metavar="N",
+                        help=f"positioners per hexagonal patch (default "
+                             f"{' '.join(map(str, defaults.populations))}; --paper: "
+                             f"{' '.join(map(str, PAPER_POPULATIONS[command]))})")
+    parser.add_argument("--scenarios", type=_positive_int, metavar="K",
+                        help=f"random target fields per population (default "
+                             f"{defaults.scenarios}; --paper: {PAPER_SCENARIOS})")
+    parser.add_argument("--assigners", nargs="+", choices=list(ASSIGNERS), metavar="NAME",
+                        help=f"assigners to compare, from {', '.join(ASSIGNERS)} (default "
+                             f"{' '.join(DEFAULT_ASSIGNERS)}; --paper: all)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seeds every field, assigner and simulation (default 0)")
+    parser.add_argument("--targets-per-positioner", type=_positive_float, default=1.0,
+                        metavar="X", help="targets in a field per positioner (default 1)")
+    parser.add_argument("--jobs", type=_positive_int, default=default_jobs(), metavar="N",
+                        help="worker processes (default: all cores, here "
+                             f"{default_jobs()}; 1 runs in this process)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run the tasks on this Dask distributed scheduler "
+                             "(tcp://host:8786) instead of local processes")
+    parser.add_argument("--out", metavar="DIR",
+                        help=f"results directory (default fibersct_results/{command}): "
+                             "config.json, results.jsonl, summary.csv, summary.md, plots")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in --out (same options), skipping finished "
+                             "tasks")
+    parser.add_argument("--force", action="store_true",
+                        help="discard the results already in --out and start over")
+    parser.add_argument("--format", choices=["table", "csv", "json"], default="table",
+                        help="summary on stdout: a table, CSV, or one JSON object per row")
+    parser.add_argument("--paper", action="store_true",
+                        help=f"the paper's protocol: {PAPER_SCENARIOS} scenarios, its "
+                             "populations, every assigner (explicit options still win)")
+    parser.set_defaults(run=_study)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="fibersct",
-        description="Supervisory control for robotic fiber positioners. Subcommands for the "
-                    "study (states, hybrid, assign) arrive with their issues; synth works now.")
+        description="Supervisory control for robotic fiber positioners: the study of the "
+                    "paper's comparisons (states, hybrid), target assignment (assign) and "
+                    "generic supervisor synthesis from libFAUDES files (synth).")
     parser.add_argument("--version", action="version",
                         version=f"fibersct {supervisor.__version__}")
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    states_defaults = StatesStudy()
+    states = commands.add_parser(
+        "states", help="coordination-supervisor state spaces per assigner (paper's Fig. 3)",
+        description="For each population (a hexagonal patch) and scenario (a seeded random "
+                    "field), assign targets with each assigner, synthesize the coordination "
+                    "supervisor and record its exact size; end with a summary per population "
+                    "and assigner and the plot states.png.")
+    _add_study_options(states, "states", states_defaults)
+    states.add_argument("--resolution", type=_positive_float,
+                        default=states_defaults.resolution_deg, metavar="DEG",
+                        help=f"waypoint resolution in degrees (default "
+                             f"{states_defaults.resolution_deg:g})")
+    states.add_argument("--model", choices=["path", "grid"], default=states_defaults.model,
+                        help="positioner automaton: the path to the target or the joint grid")
+    states.add_argument("--max-states", type=_positive_int,
+                        default=states_defaults.max_states, metavar="N",
+                        help=f"per conflict component; past it the scenario is over_limit "
+                             f"(default {states_defaults.max_states:,})")
+
+    hybrid_defaults = HybridStudy()
+    hybrid = commands.add_parser(
+        "hybrid", help="hybrid coordination: convergence and deadlocks (paper's Figs. 1–2)",
+        description="For each population and scenario, assign targets with each assigner and "
+                    "simulate potential-field coordination with priorities; record the "
+                    "convergence rate, deadlocks and collisions; end with a summary and the "
+                    "plots convergence.png and deadlocks.png.")
+    _add_study_options(hybrid, "hybrid", hybrid_defaults)
+    hybrid.add_argument("--t-max", type=_positive_float, default=hybrid_defaults.t_max_s,
+                        metavar="S", help=f"simulated seconds per run (default "
+                                          f"{hybrid_defaults.t_max_s:g})")
+    hybrid.add_argument("--no-priorities", action="store_true",
+                        help="switch the priority layer off")
+
+    assign_cmd = commands.add_parser(
+        "assign", help="assign one field with several assigners: metrics and a figure",
+        description="Assign one target field on one focal plane with each assigner; print "
+                    "the metrics and write DIR/assign.png and DIR/metrics.csv.")
+    assign_cmd.add_argument("--positioners", type=_positive_int, default=37, metavar="N",
+                            help="a hexagonal plane of N positioners (default 37)")
+    assign_cmd.add_argument("--plane", metavar="CSV",
+                            help="positioner centres from a CSV file (x_mm, y_mm) instead")
+    assign_cmd.add_argument("--targets", metavar="CSV",
+                            help="targets from a CSV file (x_mm, y_mm[, priority]); default "
+                                 "a seeded random field")
+    assign_cmd.add_argument("--targets-per-positioner", type=_positive_float, default=1.0,
+                            metavar="X", help="random field size per positioner (default 1)")
+    assign_cmd.add_argument("--assigners", nargs="+", choices=list(ASSIGNERS), metavar="NAME",
+                            help=f"from {', '.join(ASSIGNERS)} (default all)")
+    assign_cmd.add_argument("--seed", type=int, default=0)
+    assign_cmd.add_argument("--out", default="fibersct_results/assign", metavar="DIR")
+    assign_cmd.add_argument("--format", choices=["table", "csv", "json"], default="table")
+    assign_cmd.set_defaults(run=_assign)
+
     synth = commands.add_parser(
         "synth", help="synthesize a supervisor from libFAUDES .gen files",
         description="Compute supcon(plant, spec) from libFAUDES .gen files and print its "
@@ -77,7 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (FormatError, ModelError, StateLimitError, OSError) as error:
+    except (FormatError, ModelError, StateLimitError, StudyError, OSError) as error:
         print(f"fibersct {args.command}: error: {error}", file=sys.stderr)
         return 2
 

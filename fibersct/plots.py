@@ -1,4 +1,5 @@
-"""Figures: a focal plane with its arms, a coordination schedule at a few instants."""
+"""Figures: a focal plane with its arms, a coordination schedule at a few instants, the
+assignments of several methods, and the study's metrics against the population."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 from models.focal_plane import FocalPlane  # noqa: E402
 from models.geometry import arm_polygons  # noqa: E402
 
-__all__ = ["draw_plane", "plot_schedule", "schedule_poses"]
+__all__ = ["draw_plane", "plot_assignments", "plot_metric", "plot_schedule", "schedule_poses"]
 
 
 def draw_plane(ax, focal_plane: FocalPlane, poses: np.ndarray, highlight=(), targets=None):
@@ -78,6 +79,63 @@ def plot_schedule(focal_plane: FocalPlane, schedule, path: str | Path, instants:
         ax.set_title(f"after {k} of {len(frames) - 1} events", fontsize=8)
     if title:
         fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_assignments(focal_plane: FocalPlane, targets, assignments: dict, path: str | Path,
+                     collisions: dict | None = None) -> Path:
+    """Write a PNG with one panel per assigner: arms in their final poses, every target as a
+    cross, positioners whose final pose collides with a neighbour's in red."""
+    names = list(assignments)
+    columns = min(3, len(names))
+    rows = -(-len(names) // columns)
+    size = 3.6 if focal_plane.n_positioners < 100 else 5.0
+    fig, axes = plt.subplots(rows, columns, figsize=(size * columns, size * rows),
+                             squeeze=False)
+    for ax in axes.flat[len(names):]:
+        ax.set_visible(False)
+    for ax, name in zip(axes.flat, names):
+        assignment = assignments[name]
+        colliding = set((collisions or {}).get(name, ()))
+        draw_plane(ax, focal_plane, assignment.poses, colliding, targets.xy)
+        ax.set_title(f"{name}: {assignment.n_assigned} of {len(targets)} targets", fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_metric(rows: list[dict], metric: str, path: str | Path, ylabel: str,
+                log: bool = False, title: str = "") -> Path:
+    """Write a PNG of a summary metric against the population, one line per assigner: the
+    median with markers, the 10th–90th percentile range shaded, the mean dashed (the paper's
+    figures plot the average over scenarios)."""
+    fig, ax = plt.subplots(figsize=(5.6, 3.8))
+    assigners = list(dict.fromkeys(r["assigner"] for r in rows))
+    for k, assigner in enumerate(assigners):
+        mine = [r for r in rows if r["assigner"] == assigner
+                and r[f"{metric}_median"] is not None]
+        if not mine:
+            continue
+        colour = f"C{k}"
+        x = [r["population"] for r in mine]
+        ax.plot(x, [r[f"{metric}_median"] for r in mine], "o-", color=colour, label=assigner)
+        ax.plot(x, [r[f"{metric}_mean"] for r in mine], "--", color=colour, lw=0.8)
+        ax.fill_between(x, [r[f"{metric}_p10"] for r in mine],
+                        [r[f"{metric}_p90"] for r in mine], color=colour, alpha=0.12, lw=0)
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("positioners")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title or f"{ylabel}: median (line), mean (dashed), 10–90 % (band)",
+                 fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=130)

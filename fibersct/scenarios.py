@@ -1,0 +1,197 @@
+"""The study's scenarios and the work of one task (a scenario assigned by one method).
+
+A study is a configuration (:class:`StatesStudy` or :class:`HybridStudy`) and a list of tasks
+``(population, scenario, assigner)``. A task is a pure function of the configuration and its
+key: the focal plane is the hexagonal patch of ``population`` positioners, the field is drawn
+from a seed derived from ``(seed, population, scenario)`` (the same field for every assigner),
+and the assigner and the simulator get seeds derived the same way. Tasks therefore give the
+same record wherever and in whatever order they run — one process, a pool or a Dask cluster —
+apart from the fields that measure wall time (:data:`TIMING_FIELDS`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, fields
+from functools import lru_cache
+
+import numpy as np
+
+from assignment import ASSIGNERS, assign
+from models.coordination import coordination_supervisor
+from models.focal_plane import FocalPlane, hex_focal_plane
+from models.hybrid import simulate
+from models.targets import Targets, random_targets
+
+__all__ = ["DEFAULT_ASSIGNERS", "HybridStudy", "StatesStudy", "TIMING_FIELDS", "Task",
+           "scenario_field", "task_seed"]
+
+DEFAULT_ASSIGNERS = ("oas", "random", "drainage", "target_based")
+TIMING_FIELDS = frozenset({"synthesis_seconds", "seconds"})
+"""Record fields that measure wall time: the only ones that differ between two runs."""
+
+
+@dataclass(frozen=True, order=True)
+class Task:
+    """One unit of work: a scenario of a population, assigned by one method."""
+
+    population: int
+    scenario: int
+    assigner: str
+
+    @property
+    def key(self) -> tuple[int, int, str]:
+        return (self.population, self.scenario, self.assigner)
+
+
+def task_seed(seed: int, population: int, scenario: int, purpose: int) -> int:
+    """A seed for one purpose (0 field, 1 assigner, 2 simulator) of one scenario."""
+    sequence = np.random.SeedSequence([seed, population, scenario, purpose])
+    return int(sequence.generate_state(1, dtype=np.uint32)[0])
+
+
+@lru_cache(maxsize=16)
+def _plane(population: int) -> FocalPlane:
+    return hex_focal_plane(population)
+
+
+def scenario_field(study, population: int, scenario: int) -> tuple[FocalPlane, Targets]:
+    """The focal plane and the target field of one scenario of ``study``."""
+    plane = _plane(population)
+    n_targets = max(1, round(study.targets_per_positioner * population))
+    return plane, random_targets(plane, n_targets, seed=task_seed(study.seed, population,
+                                                                 scenario, 0))
+
+
+@dataclass(frozen=True)
+class _Study:
+    populations: tuple[int, ...]
+    scenarios: int
+    assigners: tuple[str, ...] = DEFAULT_ASSIGNERS
+    seed: int = 0
+    targets_per_positioner: float = 1.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "populations", tuple(int(p) for p in self.populations))
+        object.__setattr__(self, "assigners", tuple(self.assigners))
+        bad = [p for p in self.populations if p < 1]
+        if bad or not self.populations:
+            raise ValueError(f"populations must be positive numbers of positioners, got "
+                             f"{list(self.populations)}")
+        if self.scenarios < 1:
+            raise ValueError(f"scenarios must be at least 1, got {self.scenarios}")
+        unknown = [a for a in self.assigners if a not in ASSIGNERS]
+        if unknown or not self.assigners:
+            raise ValueError(f"unknown assigner {unknown[0] if unknown else ''!r}; choose from "
+                             f"{', '.join(ASSIGNERS)}")
+        if not self.targets_per_positioner > 0:
+            raise ValueError(f"targets per positioner must be positive, got "
+                             f"{self.targets_per_positioner}")
+
+    @property
+    def command(self) -> str:
+        return self.COMMAND
+
+    def tasks(self) -> list[Task]:
+        """Every task, population by population, scenario by scenario."""
+        return [Task(p, s, a) for p in self.populations for s in range(self.scenarios)
+                for a in self.assigners]
+
+    def as_dict(self) -> dict:
+        """The configuration as JSON-ready values (what ``--resume`` compares)."""
+        values = asdict(self)
+        return {"command": self.COMMAND,
+                **{k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}}
+
+    @classmethod
+    def from_dict(cls, values: dict):
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in values.items() if k in names})
+
+    def _assignment(self, task: Task):
+        plane, targets = scenario_field(self, task.population, task.scenario)
+        assignment = assign(plane, targets, task.assigner,
+                            seed=task_seed(self.seed, task.population, task.scenario, 1))
+        return plane, targets, assignment
+
+
+@dataclass(frozen=True)
+class StatesStudy(_Study):
+    """The supervisory state-space comparison (the paper's third figure).
+
+    Each task synthesizes the coordination supervisor of the assigned patch
+    (:func:`~models.coordination.coordination_supervisor`) and records its exact size.
+    """
+
+    COMMAND = "states"
+    populations: tuple[int, ...] = (2, 3, 4, 5)
+    scenarios: int = 20
+    resolution_deg: float = 15.0
+    model: str = "path"
+    max_states: int = 2_000_000
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not 0 < self.resolution_deg < 360:
+            raise ValueError(f"resolution must be in (0, 360) degrees, got {self.resolution_deg}")
+        if self.model not in ("path", "grid"):
+            raise ValueError(f"model must be 'path' or 'grid', got {self.model!r}")
+        if self.max_states < 1:
+            raise ValueError(f"max states must be positive, got {self.max_states}")
+
+    def run(self, task: Task) -> dict:
+        """The record of one task."""
+        started = time.perf_counter()
+        plane, _, assignment = self._assignment(task)
+        result = coordination_supervisor(plane, assignment, resolution_deg=self.resolution_deg,
+                                         model=self.model, max_states=self.max_states)
+        ok = result.status == "ok"
+        return dict(
+            population=task.population, scenario=task.scenario, assigner=task.assigner,
+            assigned=assignment.n_assigned, status=result.status, reason=result.reason,
+            states=result.states, transitions=result.transitions,
+            largest_component=result.largest_component if ok else 0,
+            modular_states=result.modular_states if ok else 0,
+            components=len(result.components) if ok else 0,
+            synthesis_seconds=round(result.seconds["synthesis"], 6),
+            seconds=round(time.perf_counter() - started, 6))
+
+
+@dataclass(frozen=True)
+class HybridStudy(_Study):
+    """The hybrid-coordination comparison: convergence and deadlocks (the paper's first two
+    figures). Each task simulates the assigned plane (:func:`~models.hybrid.simulate`) with
+    the targets' priorities."""
+
+    COMMAND = "hybrid"
+    populations: tuple[int, ...] = (7, 37, 116)
+    scenarios: int = 10
+    t_max_s: float = 30.0
+    priority_layer: bool = True
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not self.t_max_s > 0:
+            raise ValueError(f"t_max must be positive seconds, got {self.t_max_s}")
+
+    def run(self, task: Task) -> dict:
+        """The record of one task."""
+        started = time.perf_counter()
+        plane, targets, assignment = self._assignment(task)
+        priorities = np.where(assignment.assigned,
+                              targets.priority[np.maximum(assignment.target_of, 0)], 0)
+        result = simulate(plane, assignment, t_max=self.t_max_s, priorities=priorities,
+                          priority_layer=self.priority_layer,
+                          seed=task_seed(self.seed, task.population, task.scenario, 2))
+        converged = int(np.count_nonzero(result.converged))
+        times = result.time_to_converge[result.converged]
+        return dict(
+            population=task.population, scenario=task.scenario, assigner=task.assigner,
+            assigned=assignment.n_assigned, converged=converged,
+            convergence_rate=result.convergence_rate, deadlocks=result.deadlocks,
+            collisions=result.collisions,
+            time_to_converge_s=float(times.max()) if times.size else None,
+            simulated_s=result.time_s, seconds=round(time.perf_counter() - started, 6))
+
+
+STUDIES = {"states": StatesStudy, "hybrid": HybridStudy}
