@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -24,9 +25,14 @@ from models.collisions import collision_mask, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
 from supervisor import Automaton, StateLimitError, supcon
+from supervisor.symbolic import NodeLimitError, cudd_available, require_cudd, symbolic_supcon
 
-__all__ = ["ComponentResult", "CoordinationResult", "ReplayReport", "Schedule",
-           "coordination_supervisor", "replay", "shortest_accepted_string"]
+__all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "Schedule",
+           "coordination_supervisor", "conflict_order", "replay", "shortest_accepted_string"]
+
+ENGINES = ("explicit", "symbolic", "auto")
+AUTO_SYMBOLIC_ABOVE = 10 ** 6
+"""``engine="auto"``: components whose plant product has more states go symbolic."""
 
 
 @dataclass
@@ -40,7 +46,9 @@ class ComponentResult:
     seconds: float
     status: str                      # "ok", "empty" or "over_limit"
     reason: str = ""
-    supervisor: Automaton | None = field(default=None, repr=False)
+    supervisor: object = field(default=None, repr=False)  # Automaton or SymbolicSupervisor
+    engine: str = "explicit"
+    nodes: int = 0                   # BDD nodes of a symbolic supervisor
 
 
 @dataclass
@@ -104,7 +112,9 @@ class CoordinationResult:
             raise ValueError(f"no schedule: the supervisor is {self.status} ({self.reason})")
         events: list[str] = []
         for component in self.components:
-            events += shortest_accepted_string(component.supervisor)
+            sup = component.supervisor
+            events += (sup.shortest_accepted_string() if component.engine == "symbolic"
+                       else shortest_accepted_string(sup))
         return Schedule(events, self.automata)
 
 
@@ -140,8 +150,35 @@ def _product_counts(components: list[ComponentResult]) -> tuple[int, int]:
     return states, transitions
 
 
+def conflict_order(positioners, edges) -> list[int]:
+    """A breadth-first order of a conflict graph (``positioners``, pair ``edges``): from a
+    node of least degree (the lowest index among ties), neighbours in index order, every
+    connected part in turn. Neighbours in conflict end up close in the order, which keeps
+    the symbolic supervisor's BDDs small (docs/symbolic.md measures it)."""
+    graph = nx.Graph()
+    graph.add_nodes_from(positioners)
+    graph.add_edges_from(edges)
+    order: list[int] = []
+    seen: set = set()
+    while len(order) < graph.number_of_nodes():
+        start = min((v for v in graph if v not in seen), key=lambda v: (graph.degree(v), v))
+        layer = [start]
+        seen.add(start)
+        while layer:
+            order += layer
+            following = []
+            for v in layer:
+                for w in sorted(graph.neighbors(v)):
+                    if w not in seen:
+                        seen.add(w)
+                        following.append(w)
+            layer = following
+    return order
+
+
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
-                            model: str = "path", max_states: int | None = 10_000_000
+                            model: str = "path", max_states: int | None = 10_000_000,
+                            engine: str = "explicit", max_nodes: int | None = 20_000_000
                             ) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
@@ -154,7 +191,17 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         Waypoint resolution of the positioner automata (degrees).
     model : {"path", "grid"}
     max_states : int, optional
-        Per component: past it the component is "over_limit" (never a MemoryError).
+        Per component: past it the component is "over_limit" (never a MemoryError); the
+        explicit engine's limit.
+    engine : {"explicit", "symbolic", "auto"}
+        ``explicit``: :func:`~supervisor.synthesis.supcon`; ``symbolic``:
+        :func:`~supervisor.symbolic.symbolic_supcon` on BDDs, positioners in the
+        breadth-first order of the conflict graph (:func:`conflict_order`); ``auto``:
+        symbolic for components whose plant product passes ``AUTO_SYMBOLIC_ABOVE`` states
+        (explicit, with a warning, when ``dd.cudd`` is missing). The result has the same
+        fields either way; each component records its ``engine``.
+    max_nodes : int, optional
+        The symbolic engine's limit (BDD nodes); past it the component is "over_limit".
 
     Examples
     --------
@@ -170,6 +217,15 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     >>> replay(plane, result.schedule()).collisions
     []
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    symbolic_ok = cudd_available()
+    if engine == "symbolic" and not symbolic_ok:
+        require_cudd()  # raises the ImportError that says how to install dd.cudd
+    if engine == "auto" and not symbolic_ok:
+        warnings.warn("dd.cudd is not installed: engine='auto' uses the explicit engine "
+                      "(pip install dd)", RuntimeWarning, stacklevel=2)
+        engine = "explicit"
     started = time.perf_counter()
     assigned = np.flatnonzero(assignment.target_of >= 0).tolist()
     automata = {i: positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg,
@@ -227,29 +283,53 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                           for (i, j), mask in pair_masks.items() if i in position]
             specs = [obstacle_specs[i] for i in group if i in obstacle_specs]
             plant_states = math.prod(p.n_states for p in plants)
+            use = engine if engine != "auto" else (
+                "symbolic" if plant_states > AUTO_SYMBOLIC_ABOVE else "explicit")
             try:
-                sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
-            except StateLimitError as error:
+                if use == "symbolic":
+                    sup = _symbolic(group, plants, specs, exclusions, pair_masks,
+                                    [i for i in group if i in obstacle_specs], max_nodes)
+                else:
+                    sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
+            except (StateLimitError, NodeLimitError) as error:
                 components.append(ComponentResult(tuple(group), plant_states, 0, 0,
                                                   time.perf_counter() - t0, "over_limit",
-                                                  str(error)))
+                                                  str(error), engine=use))
                 status = "over_limit"
                 reason = f"component of positioners {group}: {error}"
                 break
             seconds = time.perf_counter() - t0
+            nodes = sup.n_nodes if use == "symbolic" else 0
             if sup.n_states == 0:
                 components.append(ComponentResult(tuple(group), plant_states, 0, 0, seconds,
-                                                  "empty", "no complete coordination", sup))
+                                                  "empty", "no complete coordination", sup,
+                                                  use, nodes))
                 status, reason = "empty", f"no complete coordination of positioners {group}"
                 break
             components.append(ComponentResult(tuple(group), plant_states, sup.n_states,
-                                              sup.n_transitions, seconds, "ok", "", sup))
+                                              sup.n_transitions, seconds, "ok", "", sup, use,
+                                              nodes))
     states, transitions = _product_counts(components) if status == "ok" else (0, 0)
     done = time.perf_counter()
     return CoordinationResult(status, reason, states, transitions, components, automata,
                               dict(geometry=geometry_done - started,
                                    specs=specs_done - geometry_done,
                                    synthesis=done - specs_done))
+
+
+def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes):
+    """The symbolic supervisor of one component: positioners in conflict-graph breadth-first
+    order, each obstacle spec right after its positioner."""
+    position = {i: x for x, i in enumerate(group)}
+    order_of = conflict_order(group, [(i, j) for i, j in pair_masks if i in position])
+    spec_index = {i: len(plants) + x for x, i in enumerate(with_spec)}
+    order = []
+    for i in order_of:
+        order.append(position[i])
+        if i in spec_index:
+            order.append(spec_index[i])
+    return symbolic_supcon(plants, specs, order=order, exclusions=exclusions,
+                           max_nodes=max_nodes)
 
 
 @dataclass

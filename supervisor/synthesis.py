@@ -27,7 +27,14 @@ def _components(model: Automaton | Sequence[Automaton], what: str) -> list[Autom
     return parts
 
 
-def _plant_and_spec(plant, spec) -> tuple[list[Automaton], list[Automaton]]:
+def synthesis_inputs(plant, spec, exclusions=()) -> tuple[list[Automaton], list[Automaton]]:
+    """The plant and spec component lists of a synthesis problem, checked as :func:`supcon`
+    checks them (shared by the explicit and the symbolic engine)."""
+    if not isinstance(spec, Automaton) and len(list(spec)) == 0:  # no spec components
+        plants = _components(plant, "plant")
+        union_alphabet(plants)
+        _check_exclusions(exclusions, plants)
+        return plants, []
     plants, specs = _components(plant, "plant"), _components(spec, "spec")
     plant_events, _ = union_alphabet(plants)
     known = set(plant_events)
@@ -37,7 +44,15 @@ def _plant_and_spec(plant, spec) -> tuple[list[Automaton], list[Automaton]]:
             label = s.name or f"spec component {k}"
             raise ModelError(f"{label} uses events outside the plant alphabet: {outside}")
     union_alphabet(plants + specs)  # the same event must have the same controllability
+    _check_exclusions(exclusions, plants)
     return plants, specs
+
+
+def _check_exclusions(exclusions, plants) -> None:
+    for k, l, _ in exclusions:
+        if not (0 <= k < len(plants) and 0 <= l < len(plants)):
+            raise ModelError(f"exclusion ({k}, {l}): both must index plant components "
+                             f"(0..{len(plants) - 1})")
 
 
 def controllable_nonblocking_states(automaton: Automaton, bad: np.ndarray) -> np.ndarray:
@@ -120,15 +135,7 @@ def supcon(
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
-    if not isinstance(spec, Automaton) and len(list(spec)) == 0:  # no spec components
-        plants, specs = _components(plant, "plant"), []
-        union_alphabet(plants)
-    else:
-        plants, specs = _plant_and_spec(plant, spec)
-    for k, l, _ in exclusions:
-        if not (0 <= k < len(plants) and 0 <= l < len(plants)):
-            raise ModelError(f"exclusion ({k}, {l}): both must index plant components "
-                             f"(0..{len(plants) - 1})")
+    plants, specs = synthesis_inputs(plant, spec, exclusions)
     composition = compose(plants + specs, [PLANT] * len(plants) + [SPEC] * len(specs),
                           max_states=max_states, expand_bad=False, operation="supcon",
                           exclusions=exclusions)
@@ -158,7 +165,7 @@ def is_controllable(plant: Automaton | Sequence[Automaton], supervisor: Automato
     >>> is_controllable(plant, blocks_u)
     False
     """
-    plants, specs = _plant_and_spec(plant, [supervisor])
+    plants, specs = synthesis_inputs(plant, [supervisor])
     composition = compose(plants + specs, [PLANT] * len(plants) + [SPEC],
                           expand_bad=False, max_states=max_states,
                           operation="is_controllable")

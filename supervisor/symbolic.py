@@ -1,0 +1,555 @@
+"""Symbolic supervisor synthesis on binary decision diagrams (CUDD through ``dd.cudd``).
+
+The same problem as :func:`~supervisor.synthesis.supcon` — plant components, spec components,
+state-pair exclusions — solved on sets of states instead of lists of them:
+
+- every component's states are binary-encoded; its bits are contiguous in the variable order,
+  current and next copy of each bit interleaved, components in the order given (``order``);
+- one transition relation per group of events that touch the same components (the
+  conjunction over the components that share the event, the others unchanged);
+- the fixpoints of supervisory control: the reachable set; the bad states (an uncontrollable
+  event enabled by the plant components and disabled by a spec component, or leading into an
+  excluded pair); the largest set closed under uncontrollable successors from which a marked
+  state is reachable inside the set; restricted to what is reachable from the initial state.
+
+Counts are exact Python integers (the satisfying assignments are counted over the BDD by
+this module, not by CUDD's floating-point count).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from collections.abc import Sequence
+
+import numpy as np
+
+from supervisor.automaton import Automaton
+from supervisor.composition import union_alphabet
+from supervisor.errors import StateLimitError, SupervisorError
+from supervisor.synthesis import synthesis_inputs
+
+__all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
+           "require_cudd", "symbolic_supcon"]
+
+_INSTALL = ("symbolic synthesis needs the CUDD bindings of the dd package: "
+            "pip install dd (the wheels include dd.cudd)")
+
+
+class NodeLimitError(SupervisorError, RuntimeError):
+    """A BDD grew past the ``max_nodes`` allowed (the message says where)."""
+
+
+def cudd_available() -> bool:
+    """Whether ``dd.cudd`` (the CUDD extension of ``dd``) can be imported."""
+    try:
+        import dd.cudd  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def require_cudd():
+    """The ``dd.cudd`` module; ImportError with the install command when it is missing."""
+    try:
+        import dd.cudd
+    except ImportError:
+        raise ImportError(_INSTALL) from None
+    return dd.cudd
+
+
+def _bits(n_states: int) -> int:
+    return max(1, (n_states - 1).bit_length())
+
+
+def _from_minterms(bdd, minterms: np.ndarray, names: Sequence[str]):
+    """The BDD of a set of minterms over ``names`` (in level order; ``names[0]`` is the most
+    significant bit of a minterm), built bottom-up one level at a time."""
+    minterms = np.unique(np.asarray(minterms, dtype=np.int64))
+    if minterms.size == 0:
+        return bdd.false
+    nodes = [bdd.false, bdd.true]
+    keys, ids = minterms, np.ones(minterms.size, dtype=np.int64)  # node 1: true
+    for name in reversed(names):
+        parent, bit = keys >> 1, keys & 1
+        unique_parent, first = np.unique(parent, return_index=True)
+        slot = np.searchsorted(unique_parent, parent)
+        low = np.zeros(unique_parent.size, dtype=np.int64)
+        high = np.zeros(unique_parent.size, dtype=np.int64)
+        low[slot[bit == 0]] = ids[bit == 0]
+        high[slot[bit == 1]] = ids[bit == 1]
+        pairs, inverse = np.unique(np.stack([low, high], axis=1), axis=0, return_inverse=True)
+        var = bdd.var(name)
+        made = []
+        for lo, hi in pairs.tolist():  # ite, not find_or_add: CUDD wants regular then-edges
+            made.append(nodes[lo] if lo == hi else bdd.ite(var, nodes[hi], nodes[lo]))
+        nodes = [bdd.false, bdd.true] + made
+        keys, ids = unique_parent, inverse.reshape(-1) + 2
+    return nodes[int(ids[0])]
+
+
+class _Encoding:
+    """Variables of the components in a BDD manager: current ``x`` and next ``y`` bits."""
+
+    def __init__(self, bdd, components: list[Automaton], order: list[int]):
+        self.bdd = bdd
+        self.bits = [_bits(a.n_states) for a in components]
+        self.x = [[f"x{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
+        self.y = [[f"y{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
+        names = []
+        for k in order:
+            for xb, yb in zip(self.x[k], self.y[k]):
+                names += [xb, yb]
+        bdd.declare(*names)
+        self.level_of = {name: bdd.level_of_var(name) for name in names}
+        self.to_next = {k: dict(zip(self.x[k], self.y[k])) for k in range(len(components))}
+        self.to_current = {k: dict(zip(self.y[k], self.x[k])) for k in range(len(components))}
+
+    def states(self, k: int, mask: np.ndarray):
+        """The BDD of the states of component ``k`` where ``mask`` is true."""
+        return _from_minterms(self.bdd, np.flatnonzero(mask), self.x[k])
+
+    def state(self, k: int, s: int):
+        return self.bdd.cube({name: bool((s >> (self.bits[k] - 1 - b)) & 1)
+                              for b, name in enumerate(self.x[k])})
+
+    def relation(self, k: int, src: np.ndarray, dst: np.ndarray):
+        """The BDD over (x_k, y_k) of the pairs ``src → dst``, bits interleaved."""
+        b = self.bits[k]
+        index = np.zeros(src.size, dtype=np.int64)
+        for i in range(b):
+            index |= ((src.astype(np.int64) >> (b - 1 - i)) & 1) << (2 * b - 1 - 2 * i)
+            index |= ((dst.astype(np.int64) >> (b - 1 - i)) & 1) << (2 * b - 2 - 2 * i)
+        names = [n for pair in zip(self.x[k], self.y[k]) for n in pair]
+        return _from_minterms(self.bdd, index, names)
+
+    def pair_states(self, k: int, l: int, forbidden: np.ndarray):
+        """The BDD over (x_k, x_l) of the state pairs where ``forbidden`` is true."""
+        first, second = (k, l) if self.level_of[self.x[k][0]] < self.level_of[self.x[l][0]] \
+            else (l, k)
+        s, t = np.nonzero(forbidden)
+        if first != k:
+            s, t = t, s
+        index = (s.astype(np.int64) << self.bits[second]) | t.astype(np.int64)
+        return _from_minterms(self.bdd, index, self.x[first] + self.x[second])
+
+
+class _Group:
+    """Events that touch the same components: their relation, for images and preimages."""
+
+    def __init__(self, components, relation, uncontrollable_relation):
+        self.components = components
+        self.relation = relation
+        self.uncontrollable = uncontrollable_relation
+
+
+class _Problem:
+    """What a symbolic synthesis worked on: encoding, components, relations."""
+
+    def __init__(self, enc, components, events, controllable):
+        self.enc = enc
+        self.bdd = enc.bdd
+        self.components = components
+        self.events = events
+        self.controllable = controllable
+        self.alphabets = [{e: i for i, e in enumerate(a.events)} for a in components]
+        self.owners: dict[str, list[int]] = {}
+        self.per_event: dict[str, object] = {}
+        self.groups: list[_Group] = []
+        self.init = enc.bdd.true
+        self.marked = enc.bdd.true
+        self.current = [n for k in range(len(components)) for n in enc.x[k]]
+
+
+def count_assignments(bdd, u, names: Sequence[str]) -> int:
+    """The exact number of assignments to ``names`` that satisfy ``u`` (whose support must lie
+    within ``names``), as a Python integer."""
+    levels = sorted(bdd.level_of_var(n) for n in names)
+    position = {level: x for x, level in enumerate(levels)}
+    total = len(levels)
+    true, false = bdd.true, bdd.false
+    if u == true:
+        return 1 << total
+    if u == false:
+        return 0
+    memo: dict[int, int] = {}
+
+    def rank(node) -> int:  # how many counted variables lie above a node
+        return total if node == true or node == false else position[node.level]
+
+    def children(node):
+        low, high = node.low, node.high
+        return (~low, ~high) if node.negated else (low, high)
+
+    stack = [u]
+    while stack:
+        node = stack[-1]
+        key = int(node)
+        if key in memo:
+            stack.pop()
+            continue
+        pending = [c for c in children(node)
+                   if c != true and c != false and int(c) not in memo]
+        if pending:
+            stack.extend(pending)
+            continue
+        stack.pop()
+        here = position[node.level]
+        count = 0
+        for child in children(node):
+            value = 1 if child == true else 0 if child == false else memo[int(child)]
+            count += value << (rank(child) - here - 1)
+        memo[key] = count
+    return memo[int(u)] << rank(u)
+
+
+class SymbolicSupervisor:
+    """A supervisor as a BDD over the components' states (see :func:`symbolic_supcon`).
+
+    Attributes
+    ----------
+    n_states, n_transitions : int
+        Exact sizes (Python integers).
+    n_nodes : int
+        Nodes of the supervisor's BDD.
+    components : list of Automaton
+        The plant components, then the spec components: a state is a tuple with one state
+        index per component (``state in supervisor`` tests membership).
+    events : tuple of str
+    seconds : float
+        Wall time of the synthesis.
+    """
+
+    def __init__(self, problem: _Problem, set_, seconds: float):
+        self._problem = problem
+        self._set = set_
+        self.components = problem.components
+        self.events = problem.events
+        self.seconds = seconds
+        bdd = problem.bdd
+        self.n_states = count_assignments(bdd, set_, problem.current)
+        self.n_nodes = 0 if set_ == bdd.false else set_.dag_size
+        self.n_transitions = self._count_transitions()
+
+    def __repr__(self) -> str:
+        return (f"SymbolicSupervisor(n_states={self.n_states}, "
+                f"n_transitions={self.n_transitions}, n_nodes={self.n_nodes})")
+
+    def _count_transitions(self) -> int:
+        if self.n_states == 0:
+            return 0
+        p = self._problem
+        bdd, enc = p.bdd, p.enc
+        total = 0
+        for name in p.events:
+            ks = p.owners[name]
+            rename = {}
+            for k in ks:
+                rename.update(enc.to_next[k])
+            target = bdd.let(rename, self._set)
+            names = p.current + [n for k in ks for n in enc.y[k]]
+            total += count_assignments(bdd, self._set & p.per_event[name] & target, names)
+        return total
+
+    def _encode(self, state: tuple) -> dict:
+        enc = self._problem.enc
+        assignment = {}
+        for k, s in enumerate(state):
+            for b, name in enumerate(enc.x[k]):
+                assignment[name] = bool((s >> (enc.bits[k] - 1 - b)) & 1)
+        return assignment
+
+    def _decode(self, assignment: dict) -> tuple[int, ...]:
+        enc = self._problem.enc
+        return tuple(sum(int(assignment[name]) << (enc.bits[k] - 1 - b)
+                         for b, name in enumerate(enc.x[k]))
+                     for k in range(len(self.components)))
+
+    def __contains__(self, state) -> bool:
+        """Whether the component-state tuple ``state`` is a state of the supervisor."""
+        state = tuple(int(s) for s in state)
+        if len(state) != len(self.components):
+            raise ValueError(f"a state has {len(self.components)} components, got {len(state)}")
+        if any(not 0 <= s < a.n_states for s, a in zip(state, self.components)):
+            return False
+        return self._problem.bdd.let(self._encode(state), self._set) == self._problem.bdd.true
+
+    def states(self, max_states: int | None = None) -> list[tuple[int, ...]]:
+        """Every state as a tuple of component states, sorted; :class:`StateLimitError`
+        past ``max_states``."""
+        if max_states is not None and self.n_states > max_states:
+            raise StateLimitError("to_explicit", self.n_states, max_states)
+        p = self._problem
+        return sorted(self._decode(a) for a in p.bdd.pick_iter(self._set,
+                                                                care_vars=p.current))
+
+    def _successor(self, state: tuple, event: str):
+        nxt = list(state)
+        p = self._problem
+        for k in p.owners[event]:
+            a = self.components[k]
+            row = slice(a.offsets[state[k]], a.offsets[state[k] + 1])
+            hit = np.flatnonzero(a.event[row] == p.alphabets[k][event])
+            if hit.size == 0:
+                return None
+            nxt[k] = int(a.dst[row][hit[0]])
+        return tuple(nxt)
+
+    def to_explicit(self, max_states: int | None = 1_000_000) -> Automaton:
+        """The supervisor as an explicit :class:`Automaton` (states numbered in sorted tuple
+        order); :class:`StateLimitError` past ``max_states``."""
+        p = self._problem
+        controllable = [e for e, c in zip(p.events, p.controllable) if c]
+        if self.n_states == 0:
+            return Automaton.empty(p.events, p.controllable)
+        states = self.states(max_states)
+        index = {s: i for i, s in enumerate(states)}
+        transitions = []
+        for s in states:
+            for event in p.events:
+                t = self._successor(s, event)
+                if t is not None and t in index:
+                    transitions.append((index[s], event, index[t]))
+        init = tuple(a.init for a in self.components)
+        marked = [index[s] for s in states
+                  if all(a.marked[x] for a, x in zip(self.components, s))]
+        return Automaton.from_transitions(transitions, index[init], marked,
+                                          controllable=controllable, events=p.events,
+                                          states=range(len(states)), name="supervisor")
+
+    def shortest_accepted_string(self) -> list[str]:
+        """A shortest event string from the initial state to a marked state: breadth-first
+        layers of BDDs forward, then one state traced back per layer."""
+        if self.n_states == 0:
+            raise ValueError("an empty supervisor accepts nothing")
+        p = self._problem
+        bdd, enc = p.bdd, p.enc
+        layers = [p.init]
+        seen = p.init
+        while (layers[-1] & p.marked) == bdd.false:
+            frontier = bdd.false
+            for g in p.groups:
+                frontier |= _image(bdd, enc, g.components, g.relation, layers[-1])
+            frontier &= self._set & ~seen
+            if frontier == bdd.false:
+                raise ValueError("no marked state is reachable")
+            layers.append(frontier)
+            seen |= frontier
+        goal = self._decode(next(bdd.pick_iter(layers[-1] & p.marked, care_vars=p.current)))
+        events: list[str] = []
+        for layer in reversed(layers[:-1]):
+            cube = bdd.cube(self._encode(goal))
+            for event in p.events:
+                sources = _preimage(bdd, enc, p.owners[event], p.per_event[event], cube) & layer
+                if sources != bdd.false:
+                    goal = self._decode(next(bdd.pick_iter(sources, care_vars=p.current)))
+                    events.append(event)
+                    break
+        events.reverse()
+        return events
+
+
+def _image(bdd, enc, components, relation, u):
+    from dd.cudd import and_exists
+    qvars = [n for k in components for n in enc.x[k]]
+    rename = {}
+    for k in components:
+        rename.update(enc.to_current[k])
+    return bdd.let(rename, and_exists(u, relation, qvars))
+
+
+def _preimage(bdd, enc, components, relation, u):
+    from dd.cudd import and_exists
+    rename = {}
+    for k in components:
+        rename.update(enc.to_next[k])
+    qvars = [n for k in components for n in enc.y[k]]
+    return and_exists(relation, bdd.let(rename, u), qvars)
+
+
+def symbolic_supcon(plant: Automaton | Sequence[Automaton],
+                    spec: Automaton | Sequence[Automaton],
+                    order: Sequence[int] | None = None, reorder: bool = False,
+                    exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
+                    max_nodes: int | None = None) -> SymbolicSupervisor:
+    """The supremal controllable nonblocking supervisor, computed on BDDs.
+
+    The same inputs and the same result as :func:`~supervisor.synthesis.supcon` (whose
+    states are the reachable, controllable, coreachable ones), without listing the states:
+    sizes of 10^40 and more are routine when the components interact locally.
+
+    Parameters
+    ----------
+    plant, spec : Automaton or list of Automaton
+        ``spec`` may be an empty list.
+    order : sequence of int, optional
+        The order of the components (plant components first, numbered ``0..``, then the spec
+        components) in the variable order; each component's bits are contiguous. Default: the
+        given order. For components that interact along a graph (positioners on a focal
+        plane), a breadth-first order of that graph keeps the BDDs small; the order matters
+        more than anything else (see docs/symbolic.md).
+    reorder : bool
+        Let CUDD reorder variables dynamically (sifting) while it works.
+    exclusions : sequence of (k, l, forbidden)
+        State-pair specifications over plant components, as in ``supcon``.
+    max_nodes : int, optional
+        Stop with :class:`NodeLimitError` once the BDD manager holds more nodes.
+
+    Returns
+    -------
+    SymbolicSupervisor
+
+    Raises
+    ------
+    ImportError
+        When ``dd.cudd`` is missing (the message says how to install it).
+
+    Examples
+    --------
+    >>> m1 = Automaton.from_transitions([(0, 1, 1), (1, 2, 0)], 0, [0], controllable=[1])
+    >>> m2 = Automaton.from_transitions([(0, 3, 1), (1, 4, 0)], 0, [0], controllable=[3])
+    >>> buffer = Automaton.from_transitions([(0, 2, 1), (1, 3, 0)], 0, [0], controllable=[3])
+    >>> sup = symbolic_supcon([m1, m2], buffer)
+    >>> sup.n_states, sup.n_transitions
+    (6, 8)
+    """
+    started = time.perf_counter()
+    cudd = require_cudd()
+    plants, specs = synthesis_inputs(plant, spec, exclusions)
+    components = plants + specs
+    n_plants = len(plants)
+    events, controllable = union_alphabet(components)
+    order = list(range(len(components))) if order is None else [int(k) for k in order]
+    if sorted(order) != list(range(len(components))):
+        raise ValueError(f"order must list each of the {len(components)} components once, "
+                         f"got {order}")
+    bdd = cudd.BDD()
+    bdd.configure(reordering=False)
+    enc = _Encoding(bdd, components, order)
+
+    def check(where: str):
+        if max_nodes is not None and len(bdd) > max_nodes:
+            raise NodeLimitError(f"symbolic supcon: the BDDs reached {len(bdd):,} nodes "
+                                 f"(max_nodes={max_nodes:,}) while {where}")
+
+    problem = _Problem(enc, components, events, tuple(controllable.tolist()))
+    if any(a.n_states == 0 for a in components):
+        return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
+    for k, a in enumerate(components):   # (the relations only hold valid codes)
+        problem.init &= enc.state(k, a.init)
+        problem.marked &= enc.states(k, a.marked)
+    init, marked = problem.init, problem.marked
+    # per event: the components that have it, and the relation of each
+    owners: dict[str, list[int]] = defaultdict(list)
+    relation_of: dict[tuple[int, str], object] = {}
+    for k, a in enumerate(components):
+        for e_index, name in enumerate(a.events):
+            owners[name].append(k)
+            chosen = a.event == e_index
+            relation_of[(k, name)] = enc.relation(k, a.src[chosen], a.dst[chosen])
+    check("encoding the components")
+    for name, ks in owners.items():
+        r = bdd.true
+        for k in ks:
+            r &= relation_of[(k, name)]
+        problem.per_event[name] = r
+    problem.owners = dict(owners)
+    # bad: an uncontrollable event the plant enables and a spec component disables; kept as
+    # a list of local conditions (their union can be far larger than the set it removes)
+    bad = []
+    for name, c in zip(events, controllable.tolist()):
+        plant_ks = [k for k in owners[name] if k < n_plants]
+        spec_ks = [k for k in owners[name] if k >= n_plants]
+        if c or not plant_ks or not spec_ks:
+            continue
+        enabled_plant, enabled_spec = bdd.true, bdd.true
+        for k in plant_ks:
+            enabled_plant &= bdd.exist(enc.y[k], relation_of[(k, name)])
+        for k in spec_ks:
+            enabled_spec &= bdd.exist(enc.y[k], relation_of[(k, name)])
+        bad.append(enabled_plant & ~enabled_spec)
+    del relation_of
+    pairs = [(k, l, enc.pair_states(k, l, np.asarray(forbidden, dtype=bool)))
+             for k, l, forbidden in exclusions]
+    init_excluded = any((init & pair) != bdd.false for _, _, pair in pairs)
+    # one relation per group of events with the same components; the exclusions that touch
+    # a group restrict its relation (no move into an excluded pair), so that the searches
+    # need no global constraint
+    grouped: dict[tuple, list[str]] = defaultdict(list)
+    for name in events:
+        grouped[tuple(owners[name])].append(name)
+    flag = dict(zip(events, controllable.tolist()))
+    for ks, names in grouped.items():
+        relation, uncontrollable = bdd.false, bdd.false
+        for name in names:
+            relation |= problem.per_event[name]
+            if not flag[name]:
+                uncontrollable |= problem.per_event[name]
+        rename = {}
+        for k in ks:
+            rename.update(enc.to_next[k])
+        into = bdd.false
+        for k, l, pair in pairs:
+            if k in ks or l in ks:
+                into |= bdd.let(rename, pair)
+        if into != bdd.false:
+            # an uncontrollable move into an excluded pair makes its source bad
+            bad.append(cudd.and_exists(uncontrollable, into, [n for k in ks for n in enc.y[k]]))
+            relation &= ~into
+            uncontrollable &= ~into
+        problem.groups.append(_Group(list(ks), relation, uncontrollable))
+    groups = problem.groups
+    check("building the relations")
+    if reorder:
+        bdd.configure(reordering=True)
+
+    def closure(start, within, step, relations):
+        """Everything ``within`` reached from ``start`` by ``step`` (image or preimage)
+        through the groups' relations: each group is saturated in turn (its local fixpoint
+        before the next group), rounds until nothing is added — far fewer iterations than a
+        breadth-first search when the components mostly move independently."""
+        reached = start & within
+        changed = True
+        while changed:
+            changed = False
+            for g, relation in zip(groups, relations):
+                if relation == bdd.false:
+                    continue
+                frontier = reached
+                while True:
+                    frontier = step(bdd, enc, g.components, relation, frontier) & ~reached
+                    if within != bdd.true:
+                        frontier &= within
+                    if frontier == bdd.false:
+                        break
+                    reached |= frontier
+                    changed = True
+                    check("searching the state space")
+        return reached
+
+    every = [g.relation for g in groups]
+    uncontrollable = [g.uncontrollable for g in groups]
+
+    def forward(start, within):
+        return closure(start, within, _image, every)
+
+    def backward(target, within, uncontrollable_only=False):
+        return closure(target, within, _preimage, uncontrollable if uncontrollable_only
+                       else every)
+
+    if init_excluded:
+        return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
+    reach = forward(init, bdd.true)   # the relations keep states valid and not excluded
+    good = reach
+    for condition in bad:
+        good &= ~condition
+    while True:
+        removed = reach & ~good   # and what reaches it through uncontrollable transitions
+        lost = backward(removed, reach, uncontrollable_only=True)
+        next_good = good & ~lost
+        next_good = backward(marked & next_good, next_good)
+        if next_good == good:
+            break
+        good = next_good
+    sup = forward(init, good) if (init & good) != bdd.false else bdd.false
+    return SymbolicSupervisor(problem, sup, time.perf_counter() - started)

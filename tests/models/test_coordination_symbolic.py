@@ -1,0 +1,121 @@
+"""The symbolic engine of the coordination supervisor against the explicit one."""
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from assignment import assign
+from assignment.scenarios import fully_assigned
+from models import hex_focal_plane, random_targets
+from models import coordination
+from models.coordination import conflict_order, coordination_supervisor, replay
+from supervisor import language_equal
+
+pytest.importorskip("dd.cudd")
+
+
+@st.composite
+def planes(draw):
+    n = draw(st.integers(2, 5))
+    seed = draw(st.integers(0, 10 ** 6))
+    plane = hex_focal_plane(n)
+    if draw(st.booleans()):
+        _, a = fully_assigned(plane, seed=seed)
+    else:
+        field = random_targets(plane, n, seed=seed)
+        a = assign(plane, field, draw(st.sampled_from(["oas", "random", "drainage"])),
+                   seed=seed)
+    return plane, a, draw(st.sampled_from([20.0, 30.0, 45.0]))
+
+
+@settings(max_examples=40)
+@given(planes())
+def test_symbolic_and_explicit_engines_agree_and_schedules_replay_clean(case):
+    plane, a, resolution = case
+    explicit = coordination_supervisor(plane, a, resolution_deg=resolution)
+    symbolic = coordination_supervisor(plane, a, resolution_deg=resolution, engine="symbolic")
+    assert (symbolic.status, symbolic.states, symbolic.transitions) == (
+        explicit.status, explicit.states, explicit.transitions)
+    assert symbolic.largest_component == explicit.largest_component
+    assert symbolic.modular_states == explicit.modular_states
+    if symbolic.status != "ok":
+        assert symbolic.reason
+        return
+    for mine, theirs in zip(symbolic.components, explicit.components):
+        assert mine.engine == "symbolic" and theirs.engine == "explicit"
+        if theirs.states <= 20_000:
+            assert language_equal(mine.supervisor.to_explicit(), theirs.supervisor)
+    schedule = symbolic.schedule()
+    assert len(schedule) == len(explicit.schedule())   # both shortest
+    report = replay(plane, schedule)
+    assert report.collisions == [] and report.at_target
+
+
+def test_no_complete_coordination_is_status_empty_not_zero_states():
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=1)   # crossing fixed paths block each other
+    result = coordination_supervisor(plane, a, resolution_deg=15, engine="symbolic")
+    assert result.status == "empty" and result.states == 0
+    assert "no complete coordination" in result.reason
+    with pytest.raises(ValueError, match="empty"):
+        result.schedule()
+
+
+def test_auto_engine_goes_symbolic_past_the_threshold(monkeypatch):
+    plane = hex_focal_plane(4)
+    _, a = fully_assigned(plane, seed=1)
+    monkeypatch.setattr(coordination, "AUTO_SYMBOLIC_ABOVE", 1000)
+    result = coordination_supervisor(plane, a, resolution_deg=15, engine="auto")
+    engines = {c.engine for c in result.components}
+    big = [c for c in result.components if c.plant_states > 1000]
+    assert big and all(c.engine == "symbolic" for c in big)
+    assert engines <= {"explicit", "symbolic"}
+    assert result.states == coordination_supervisor(plane, a, resolution_deg=15).states
+
+
+def test_auto_without_cudd_falls_back_to_explicit_with_a_warning(monkeypatch):
+    plane = hex_focal_plane(3)
+    _, a = fully_assigned(plane, seed=0)
+    monkeypatch.setattr(coordination, "cudd_available", lambda: False)
+    with pytest.warns(RuntimeWarning, match="pip install dd"):
+        result = coordination_supervisor(plane, a, resolution_deg=30, engine="auto")
+    assert all(c.engine == "explicit" for c in result.components)
+
+
+def test_symbolic_without_cudd_says_how_to_install(monkeypatch):
+    import builtins
+    real_import = builtins.__import__
+
+    def no_dd(name, *args, **kwargs):
+        if name.startswith("dd"):
+            raise ImportError("no dd here")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_dd)
+    with pytest.raises(ImportError, match="pip install dd"):
+        coordination_supervisor(hex_focal_plane(2), fully_assigned(hex_focal_plane(2), seed=0)[1],
+                                resolution_deg=30, engine="symbolic")
+
+
+def test_node_limit_is_over_limit_status():
+    plane = hex_focal_plane(4)
+    _, a = fully_assigned(plane, seed=1)
+    result = coordination_supervisor(plane, a, resolution_deg=15, engine="symbolic",
+                                     max_nodes=50)
+    assert result.status == "over_limit" and "max_nodes=50" in result.reason
+
+
+def test_unknown_engine_is_refused():
+    with pytest.raises(ValueError, match="engine"):
+        coordination_supervisor(hex_focal_plane(2), fully_assigned(hex_focal_plane(2),
+                                                                   seed=0)[1], engine="bdd")
+
+
+def test_conflict_order_is_breadth_first_from_a_least_connected_node():
+    # a path 3 - 1 - 0 - 2 and an isolated 4 (degree 0: first)
+    assert conflict_order([0, 1, 2, 3, 4], [(0, 1), (1, 3), (0, 2)]) == [4, 2, 0, 1, 3]
+    # a hexagon ring 0..5 with a centre 6: neighbours in conflict stay within two layers
+    ring = [(k, (k + 1) % 6) for k in range(6)] + [(k, 6) for k in range(6)]
+    order = conflict_order(range(7), ring)
+    assert order[:4] == [0, 1, 5, 6]
+    assert conflict_order([5], []) == [5]

@@ -1,0 +1,145 @@
+"""The symbolic engine against the explicit one: same counts, same language, on every case
+the explicit engine can do."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from supervisor import Automaton, language_equal, supcon
+
+pytest.importorskip("dd.cudd")
+
+from supervisor.symbolic import (  # noqa: E402
+    NodeLimitError, count_assignments, symbolic_supcon,
+)
+from tests.supervisor.strategies import automata, plant_and_spec  # noqa: E402
+from tests.supervisor.wonham import small_factory, transfer_line  # noqa: E402
+
+
+def assert_same(symbolic, explicit):
+    assert (symbolic.n_states, symbolic.n_transitions) == (explicit.n_states,
+                                                          explicit.n_transitions)
+    if explicit.n_states:
+        assert language_equal(symbolic.to_explicit(), explicit)
+        # a shortest accepted string of the right length, accepted by the explicit supervisor
+        word = symbolic.shortest_accepted_string()
+        state = explicit.init
+        for event in word:
+            row = slice(explicit.offsets[state], explicit.offsets[state + 1])
+            hit = np.flatnonzero(explicit.event[row] == explicit.event_index(event))
+            assert hit.size, f"{event} not enabled"
+            state = int(explicit.dst[row][hit[0]])
+        assert explicit.marked[state]
+
+
+def test_small_factory_and_transfer_line_match_tct():
+    m1, m2, buffer = small_factory()
+    assert_same(symbolic_supcon([m1, m2], buffer), supcon([m1, m2], buffer))
+    plants, specs = transfer_line()
+    sup = symbolic_supcon(list(plants), list(specs))
+    assert (sup.n_states, sup.n_transitions) == (60, 155)   # TCT's SUP
+    assert_same(sup, supcon(list(plants), list(specs)))
+    # every component order gives the same supervisor
+    assert_same(symbolic_supcon(list(plants), list(specs), order=[4, 2, 0, 3, 1]),
+                supcon(list(plants), list(specs)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(plant_and_spec())
+def test_symbolic_equals_explicit_on_random_automata(case):
+    plant, spec = case
+    assert_same(symbolic_supcon(plant, spec), supcon(plant, spec))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(automata(max_states=4, min_events=1), min_size=2, max_size=3),
+       automata(max_states=4), st.booleans())
+def test_symbolic_equals_explicit_on_products(plants, spec, reorder):
+    events = {e for p in plants for e in p.events}
+    keep = [e for e in spec.events if e in events]
+    if not keep:
+        return
+    spec = Automaton.from_transitions(
+        [(s, e, d) for s, e, d in spec.transitions() if e in keep], spec.init,
+        np.flatnonzero(spec.marked).tolist(),
+        controllable=[e for e in spec.controllable_events if e in keep], events=keep,
+        states=range(spec.n_states))
+    explicit = supcon(plants, spec)
+    assert_same(symbolic_supcon(plants, spec, reorder=reorder), explicit)
+
+
+@settings(max_examples=80, deadline=None)
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1))
+def test_symbolic_exclusions_equal_explicit_exclusions(case, seed):
+    plant, spec = case
+    rename = {e: e + "2" for e in plant.events}
+    other = Automaton.from_transitions(
+        [(s, rename[e], d) for s, e, d in plant.transitions()], plant.init,
+        np.flatnonzero(plant.marked).tolist(),
+        controllable=[rename[e] for e in plant.controllable_events],
+        events=[rename[e] for e in plant.events], states=range(plant.n_states))
+    forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.25
+    for specs in ([spec], []):
+        explicit = supcon([plant, other], specs, exclusions=[(0, 1, forbidden)])
+        assert_same(symbolic_supcon([plant, other], specs, exclusions=[(0, 1, forbidden)],
+                                    order=[1, 0, 2][:2 + len(specs)]), explicit)
+
+
+def test_membership_and_states():
+    m1, m2, buffer = small_factory()
+    sup = symbolic_supcon([m1, m2], buffer)
+    explicit = supcon([m1, m2], buffer)
+    tuples = {tuple(t) for t in explicit.state_tuples().tolist()}
+    assert set(sup.states()) == tuples
+    for state in [(a, b, c) for a in range(2) for b in range(2) for c in range(2)]:
+        assert (state in sup) == (state in tuples)
+    assert (5, 0, 0) not in sup
+
+
+def test_empty_supervisor():
+    # the uncontrollable event leads to a blocking state: nothing survives
+    plant = Automaton.from_transitions([(0, "u", 1)], 0, [0], controllable=[])
+    sup = symbolic_supcon(plant, plant)
+    assert (sup.n_states, sup.n_transitions, sup.n_nodes) == (0, 0, 0)
+    assert sup.to_explicit().n_states == 0
+    with pytest.raises(ValueError, match="empty"):
+        sup.shortest_accepted_string()
+
+
+def test_exact_counts_past_floating_point():
+    # 40 independent three-state cycles: 3^40 states, past a double's exact integers
+    machines = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 2), (2, f"c{k}", 0)],
+                                           0, [0, 1, 2], controllable=[f"a{k}", f"b{k}"])
+                for k in range(40)]
+    sup = symbolic_supcon(machines, [])
+    assert sup.n_states == 3 ** 40 and sup.n_transitions == 40 * 3 ** 40
+    assert 40 < sup.n_nodes < 200   # each machine's "not code 3" is a node or two
+
+
+def test_count_assignments_agrees_with_cudd_on_small_functions():
+    import dd.cudd
+    bdd = dd.cudd.BDD()
+    names = [f"v{i}" for i in range(8)]
+    bdd.declare(*names)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        u = bdd.false
+        for _ in range(5):
+            cube = {n: bool(rng.integers(2)) for n in rng.choice(names, 3, replace=False)}
+            u |= bdd.cube(cube)
+        if rng.integers(2):
+            u = ~u
+        assert count_assignments(bdd, u, names) == round(bdd.count(u, nvars=8))
+
+
+def test_node_limit_stops_with_a_message():
+    machines = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 0)], 0, [0],
+                                           controllable=[f"a{k}"]) for k in range(12)]
+    with pytest.raises(NodeLimitError, match="max_nodes=10"):
+        symbolic_supcon(machines, [], max_nodes=10)
+
+
+def test_bad_order_is_named():
+    m1, m2, buffer = small_factory()
+    with pytest.raises(ValueError, match="order"):
+        symbolic_supcon([m1, m2], buffer, order=[0, 0, 1])
