@@ -21,28 +21,43 @@ from fibersct.scenarios import DEFAULT_ASSIGNERS, HybridStudy, StatesStudy
 from supervisor import FormatError, ModelError, StateLimitError
 
 PAPER_SCENARIOS = 50
-PAPER_POPULATIONS = {"states": (2, 3, 4, 5, 6, 7), "hybrid": (7, 37, 116, 487)}
+PAPER_POPULATIONS = {"states": (7, 19, 37), "hybrid": (7, 37, 116, 487)}
 
 
 def _synth(args: argparse.Namespace) -> int:
     plants = [supervisor.read_gen(p) for p in [args.plant, *args.extra_plant]]
     specs = [supervisor.read_gen(s) for s in [args.spec, *args.extra_spec]]
     started = time.perf_counter()
-    sup = supervisor.supcon(plants, specs, max_states=args.max_states)
-    seconds = time.perf_counter() - started
+    nodes = None
+    if args.engine == "symbolic":
+        from supervisor.symbolic import symbolic_supcon
+
+        symbolic = symbolic_supcon(plants, specs)
+        seconds = time.perf_counter() - started
+        states, transitions, nodes = symbolic.n_states, symbolic.n_transitions, symbolic.n_nodes
+        needs_explicit = args.output or args.minimize or states <= args.check_limit
+        sup = symbolic.to_explicit(max_states=None) if needs_explicit else None
+    else:
+        sup = supervisor.supcon(plants, specs, max_states=args.max_states)
+        seconds = time.perf_counter() - started
+        states, transitions = sup.n_states, sup.n_transitions
     if args.minimize:
         sup = supervisor.minimize(sup)
+        states, transitions = sup.n_states, sup.n_transitions
     row = {
         "plant": [str(p) for p in [args.plant, *args.extra_plant]],
         "spec": [str(s) for s in [args.spec, *args.extra_spec]],
-        "states": sup.n_states,
-        "transitions": sup.n_transitions,
-        "controllable": supervisor.is_controllable(plants, sup),
-        "nonblocking": supervisor.is_nonblocking(sup),
-        "empty": sup.n_states == 0,
+        "engine": args.engine,
+        "states": states,
+        "transitions": transitions,
+        "controllable": supervisor.is_controllable(plants, sup) if sup is not None else None,
+        "nonblocking": supervisor.is_nonblocking(sup) if sup is not None else None,
+        "empty": states == 0,
         "minimized": bool(args.minimize),
         "seconds": round(seconds, 6),
     }
+    if nodes is not None:
+        row["bdd_nodes"] = nodes
     if args.output:
         supervisor.write_gen(sup.renamed("supervisor"), args.output)
         row["output"] = str(args.output)
@@ -51,7 +66,8 @@ def _synth(args: argparse.Namespace) -> int:
     else:
         width = max(len(k) for k in row)
         for key, value in row.items():
-            value = ", ".join(value) if isinstance(value, list) else value
+            value = ", ".join(value) if isinstance(value, list) else \
+                "not checked (--check-limit)" if value is None else value
             print(f"{key:<{width}}  {value}")
     return 0
 
@@ -98,7 +114,8 @@ def _study_from(args: argparse.Namespace):
         options["scenarios"] = scenarios
     if command == "states":
         return StatesStudy(resolution_deg=args.resolution, model=args.model,
-                           max_states=args.max_states, **options)
+                           max_states=args.max_states, engine=args.engine,
+                           max_nodes=args.max_nodes, **options)
     return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities, **options)
 
 
@@ -267,8 +284,16 @@ def build_parser() -> argparse.ArgumentParser:
                         help="positioner automaton: the path to the target or the joint grid")
     states.add_argument("--max-states", type=_positive_int,
                         default=states_defaults.max_states, metavar="N",
-                        help=f"per conflict component; past it the scenario is over_limit "
-                             f"(default {states_defaults.max_states:,})")
+                        help=f"explicit engine, per conflict component; past it the scenario "
+                             f"is over_limit (default {states_defaults.max_states:,})")
+    states.add_argument("--engine", choices=["auto", "explicit", "symbolic"],
+                        default=states_defaults.engine,
+                        help="explicit state lists, symbolic BDDs (dd.cudd), or auto: "
+                             "symbolic for components past 10^6 plant states (default auto)")
+    states.add_argument("--max-nodes", type=_positive_int, default=states_defaults.max_nodes,
+                        metavar="N", help=f"symbolic engine: past this many BDD nodes the "
+                                          f"scenario is over_limit (default "
+                                          f"{states_defaults.max_nodes:,})")
 
     hybrid_defaults = HybridStudy()
     hybrid = commands.add_parser(
@@ -320,6 +345,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="minimize the supervisor before counting and writing it")
     synth.add_argument("--max-states", type=int, default=None,
                        help="stop with an error past this many composed states")
+    synth.add_argument("--engine", choices=["explicit", "symbolic"], default="explicit",
+                       help="explicit state lists (default) or symbolic BDDs (dd.cudd)")
+    synth.add_argument("--check-limit", type=_positive_int, default=1_000_000, metavar="N",
+                       help="symbolic engine: check controllability and nonblocking on an "
+                            "explicit copy only up to this many states (default 1,000,000)")
     synth.add_argument("--format", choices=["table", "json"], default="table")
     synth.set_defaults(run=_synth)
     return parser

@@ -18,7 +18,7 @@ from functools import lru_cache
 import numpy as np
 
 from assignment import ASSIGNERS, assign
-from models.coordination import coordination_supervisor
+from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, hex_focal_plane
 from models.hybrid import simulate
 from models.targets import Targets, random_targets
@@ -124,11 +124,13 @@ class StatesStudy(_Study):
     """
 
     COMMAND = "states"
-    populations: tuple[int, ...] = (2, 3, 4, 5)
+    populations: tuple[int, ...] = (2, 3, 4, 5, 7, 19)
     scenarios: int = 20
     resolution_deg: float = 15.0
     model: str = "path"
     max_states: int = 2_000_000
+    engine: str = "auto"
+    max_nodes: int = 20_000_000
 
     def __post_init__(self):
         super().__post_init__()
@@ -138,14 +140,18 @@ class StatesStudy(_Study):
             raise ValueError(f"model must be 'path' or 'grid', got {self.model!r}")
         if self.max_states < 1:
             raise ValueError(f"max states must be positive, got {self.max_states}")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")
 
     def run(self, task: Task) -> dict:
         """The record of one task."""
         started = time.perf_counter()
         plane, _, assignment = self._assignment(task)
         result = coordination_supervisor(plane, assignment, resolution_deg=self.resolution_deg,
-                                         model=self.model, max_states=self.max_states)
+                                         model=self.model, max_states=self.max_states,
+                                         engine=self.engine, max_nodes=self.max_nodes)
         ok = result.status == "ok"
+        engines = sorted({c.engine for c in result.components})
         return dict(
             population=task.population, scenario=task.scenario, assigner=task.assigner,
             assigned=assignment.n_assigned, status=result.status, reason=result.reason,
@@ -153,6 +159,8 @@ class StatesStudy(_Study):
             largest_component=result.largest_component if ok else 0,
             modular_states=result.modular_states if ok else 0,
             components=len(result.components) if ok else 0,
+            engine="+".join(engines) if engines else "none",
+            bdd_nodes=max((c.nodes for c in result.components), default=0),
             synthesis_seconds=round(result.seconds["synthesis"], 6),
             seconds=round(time.perf_counter() - started, 6))
 

@@ -96,10 +96,11 @@ class _Encoding:
         self.bits = [_bits(a.n_states) for a in components]
         self.x = [[f"x{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
         self.y = [[f"y{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
+        self.z = [[f"z{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
         names = []
         for k in order:
-            for xb, yb in zip(self.x[k], self.y[k]):
-                names += [xb, yb]
+            for xb, yb, zb in zip(self.x[k], self.y[k], self.z[k]):
+                names += [xb, yb, zb]   # z: the middle state when relations are composed
         bdd.declare(*names)
         self.level_of = {name: bdd.level_of_var(name) for name in names}
         self.to_next = {k: dict(zip(self.x[k], self.y[k])) for k in range(len(components))}
@@ -498,17 +499,40 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
             relation &= ~into
             uncontrollable &= ~into
         problem.groups.append(_Group(list(ks), relation, uncontrollable))
+    # groups in variable order: the sets met while saturating group after group then grow
+    # along the order, which keeps their BDDs small
+    problem.groups.sort(key=lambda g: min(enc.level_of[enc.x[k][0]] for k in g.components))
     groups = problem.groups
     check("building the relations")
     if reorder:
         bdd.configure(reordering=True)
 
-    def closure(start, within, step, relations):
-        """Everything ``within`` reached from ``start`` by ``step`` (image or preimage)
-        through the groups' relations: each group is saturated in turn (its local fixpoint
-        before the next group), rounds until nothing is added — far fewer iterations than a
-        breadth-first search when the components mostly move independently."""
-        reached = start & within
+    def transitive(g, relation):
+        """The transitive closure of a group's relation (the neighbours it depends on held
+        fixed), by repeated squaring through the middle copy ``z`` of the group's bits."""
+        if relation == bdd.false:
+            return relation
+        x_to_z, y_to_z = {}, {}
+        for k in g.components:
+            x_to_z.update(zip(enc.x[k], enc.z[k]))
+            y_to_z.update(zip(enc.y[k], enc.z[k]))
+        middle = [n for k in g.components for n in enc.z[k]]
+        closed = relation
+        while True:
+            longer = closed | cudd.and_exists(bdd.let(y_to_z, closed), bdd.let(x_to_z, closed),
+                                              middle)
+            check("closing a relation")
+            if longer == closed:
+                return closed
+            closed = longer
+
+    def saturate(start, step, relations, within=None):
+        """Everything reached from ``start`` by ``step`` (image or preimage) through the
+        groups' relations, inside ``within`` if given: each group is saturated in turn (its
+        local fixpoint before the next group), rounds until nothing is added. ``relations``
+        are closed transitively when ``within`` is None: one step per group then reaches its
+        local fixpoint."""
+        reached = start if within is None else start & within
         changed = True
         while changed:
             changed = False
@@ -518,28 +542,38 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
                 frontier = reached
                 while True:
                     frontier = step(bdd, enc, g.components, relation, frontier) & ~reached
-                    if within != bdd.true:
+                    if within is not None:
                         frontier &= within
                     if frontier == bdd.false:
                         break
                     reached |= frontier
                     changed = True
                     check("searching the state space")
+                    if within is None:
+                        break
         return reached
 
     every = [g.relation for g in groups]
     uncontrollable = [g.uncontrollable for g in groups]
+    closed_every = [transitive(g, r) for g, r in zip(groups, every)]
+    closed_uncontrollable = [transitive(g, r) for g, r in zip(groups, uncontrollable)]
 
-    def forward(start, within):
-        return closure(start, within, _image, every)
+    def forward_closed(states) -> bool:
+        return all((_image(bdd, enc, g.components, g.relation, states) & ~states) == bdd.false
+                   for g in groups if g.relation != bdd.false)
 
     def backward(target, within, uncontrollable_only=False):
-        return closure(target, within, _preimage, uncontrollable if uncontrollable_only
-                       else every)
+        """Backward reachability inside ``within``; when ``within`` is closed under every
+        move, paths cannot leave it and the closed relations search without restriction."""
+        if forward_closed(within):
+            relations = closed_uncontrollable if uncontrollable_only else closed_every
+            return saturate(target & within, _preimage, relations) & within
+        relations = uncontrollable if uncontrollable_only else every
+        return saturate(target, _preimage, relations, within)
 
     if init_excluded:
         return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
-    reach = forward(init, bdd.true)   # the relations keep states valid and not excluded
+    reach = saturate(init, _image, closed_every)   # valid and not excluded by construction
     good = reach
     for condition in bad:
         good &= ~condition
@@ -551,5 +585,10 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         if next_good == good:
             break
         good = next_good
-    sup = forward(init, good) if (init & good) != bdd.false else bdd.false
+    if (init & good) == bdd.false:
+        sup = bdd.false
+    elif good == reach:
+        sup = reach
+    else:
+        sup = saturate(init, _image, every, good)
     return SymbolicSupervisor(problem, sup, time.perf_counter() - started)

@@ -65,6 +65,21 @@ def test_states_writes_results_summary_and_plot(tmp_path):
     assert json.loads((out / "config.json").read_text())["scenarios"] == 2
 
 
+def test_states_engines_give_the_same_supervisors(tmp_path):
+    pytest.importorskip("dd.cudd")
+    common = ["states", "--populations", 3, 4, "--scenarios", 2, "--assigners", "oas",
+              "--jobs", 1, "--format", "json"]
+    fibersct(*common, "--engine", "explicit", "--out", tmp_path / "explicit")
+    fibersct(*common, "--engine", "symbolic", "--out", tmp_path / "symbolic")
+    ignore = {"engine", "bdd_nodes"}
+    explicit, symbolic = (
+        [{k: v for k, v in r.items() if k not in ignore} for r in
+         comparable(read_results(tmp_path / name))] for name in ("explicit", "symbolic"))
+    assert explicit == symbolic
+    engines = {r["engine"] for r in read_results(tmp_path / "symbolic")}
+    assert "symbolic" in engines and engines <= {"symbolic", "none"}
+
+
 def test_hybrid_writes_convergence_and_deadlock_plots(tmp_path):
     out = tmp_path / "hybrid"
     process = fibersct("hybrid", "--populations", 7, "--scenarios", 1, "--assigners", "oas",
@@ -130,6 +145,7 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
     (["states", "--populations", "0"], "0 must be at least 1"),
     (["hybrid", "--scenarios", "-2"], "must be at least 1"),
     (["states", "--resolution", "abc"], "not a number"),
+    (["states", "--engine", "bdd"], "invalid choice: 'bdd'"),
     (["synth", "no/such/plant.gen", "no/such/spec.gen"], "no/such/plant.gen"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, message, tmp_path):

@@ -45,3 +45,20 @@ def test_console_script_help_lists_synth():
     result = subprocess.run([sys.executable, "-m", "fibersct.cli", "--help"],
                             capture_output=True, text=True, check=True)
     assert "synth" in result.stdout
+
+
+def test_synth_symbolic_engine_gives_the_explicit_supervisor(tmp_path, capsys):
+    import pytest
+
+    pytest.importorskip("dd.cudd")
+    args = ["synth", str(EXAMPLES / "transfer_line_M1.gen"), str(EXAMPLES / "transfer_line_E1.gen"),
+            "--plant", str(EXAMPLES / "transfer_line_M2.gen"),
+            "--plant", str(EXAMPLES / "transfer_line_M3.gen"),
+            "--spec", str(EXAMPLES / "transfer_line_E2.gen"), "--format", "json"]
+    assert main([*args, "--engine", "symbolic", "-o", str(tmp_path / "sym.gen")]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert (row["states"], row["transitions"], row["engine"]) == (60, 155, "symbolic")
+    assert row["controllable"] and row["nonblocking"] and row["bdd_nodes"] > 0
+    assert main([*args, "-o", str(tmp_path / "exp.gen")]) == 0
+    from supervisor import language_equal
+    assert language_equal(read_gen(tmp_path / "sym.gen"), read_gen(tmp_path / "exp.gen"))

@@ -74,6 +74,7 @@ def test_pool_and_serial_runs_give_the_same_records():
     (dict(assigners=("nosuch",)), "nosuch"),
     (dict(resolution_deg=0), "resolution"),
     (dict(model="line"), "model"),
+    (dict(engine="bdd"), "engine"),
 ])
 def test_bad_study_configuration_is_named(options, message):
     with pytest.raises(ValueError, match=message):
