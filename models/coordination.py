@@ -31,6 +31,7 @@ __all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "
            "coordination_supervisor", "conflict_order", "replay", "shortest_accepted_string"]
 
 ENGINES = ("explicit", "symbolic", "auto")
+ORDERS = ("bfs", "rcm", "index")
 AUTO_SYMBOLIC_ABOVE = 10 ** 6
 """``engine="auto"``: components whose plant product has more states go symbolic."""
 
@@ -178,8 +179,8 @@ def conflict_order(positioners, edges) -> list[int]:
 
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
                             model: str = "path", max_states: int | None = 10_000_000,
-                            engine: str = "explicit", max_nodes: int | None = 20_000_000
-                            ) -> CoordinationResult:
+                            engine: str = "explicit", max_nodes: int | None = 20_000_000,
+                            order: str = "bfs") -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
     Parameters
@@ -202,6 +203,10 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         fields either way; each component records its ``engine``.
     max_nodes : int, optional
         The symbolic engine's limit (BDD nodes); past it the component is "over_limit".
+    order : {"bfs", "rcm", "index"}
+        The symbolic engine's order of the positioners: breadth-first in the conflict graph
+        (:func:`conflict_order`), reverse Cuthill–McKee of the conflict graph, or by index
+        (the hexagonal spiral).
 
     Examples
     --------
@@ -219,6 +224,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if order not in ORDERS:
+        raise ValueError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
     symbolic_ok = cudd_available()
     if engine == "symbolic" and not symbolic_ok:
         require_cudd()  # raises the ImportError that says how to install dd.cudd
@@ -288,7 +295,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
             try:
                 if use == "symbolic":
                     sup = _symbolic(group, plants, specs, exclusions, pair_masks,
-                                    [i for i in group if i in obstacle_specs], max_nodes)
+                                    [i for i in group if i in obstacle_specs], max_nodes,
+                                    order)
                 else:
                     sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
             except (StateLimitError, NodeLimitError) as error:
@@ -317,11 +325,20 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                                    synthesis=done - specs_done))
 
 
-def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes):
-    """The symbolic supervisor of one component: positioners in conflict-graph breadth-first
-    order, each obstacle spec right after its positioner."""
+def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes, order):
+    """The symbolic supervisor of one component: positioners in the chosen order, each
+    obstacle spec right after its positioner."""
     position = {i: x for x, i in enumerate(group)}
-    order_of = conflict_order(group, [(i, j) for i, j in pair_masks if i in position])
+    edges = [(i, j) for i, j in pair_masks if i in position]
+    if order == "bfs":
+        order_of = conflict_order(group, edges)
+    elif order == "rcm":
+        graph = nx.Graph()
+        graph.add_nodes_from(group)
+        graph.add_edges_from(edges)
+        order_of = list(nx.utils.reverse_cuthill_mckee_ordering(graph))
+    else:
+        order_of = sorted(group)
     spec_index = {i: len(plants) + x for x, i in enumerate(with_spec)}
     order = []
     for i in order_of:

@@ -1,0 +1,117 @@
+"""Symbolic coordination supervisors of fully assigned hexagonal planes, beside the explicit
+engine.
+
+For each plane size, resolution, model, seed and variable order: every positioner gets a
+random target with no two final poses colliding (``assignment.scenarios.fully_assigned``),
+and the coordination supervisor is synthesized per conflict component by the symbolic engine
+(``engine="symbolic"``, BDDs through ``dd.cudd``) and, where it can, by the explicit engine
+(``engine="explicit"``, the same numbers are checked). A row reports the status, log10 of
+the exact state count, the BDD nodes of the largest component's supervisor, the synthesis
+seconds (collision geometry apart), the whole run's seconds and its peak memory. Every case
+runs in a child process with a time budget, so that one slow case cannot stop the table.
+
+Run: ``python benchmarks/bench_symbolic.py`` (the table in docs/symbolic.md; tens of
+minutes) or ``--quick``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from assignment.scenarios import fully_assigned  # noqa: E402
+from models import hex_focal_plane  # noqa: E402
+from models.coordination import coordination_supervisor  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peer import peak_added  # noqa: E402
+
+
+def run_case(case: dict) -> dict:
+    plane = hex_focal_plane(case["n"])
+    _, assignment = fully_assigned(plane, seed=case["seed"])
+    result, seconds, mib = peak_added(lambda: coordination_supervisor(
+        plane, assignment, resolution_deg=case["resolution"], model=case["model"],
+        engine=case["engine"], order=case["order"], max_states=case["max_states"]))
+    largest = max(result.components, key=lambda c: len(c.positioners), default=None)
+    return dict(case, status=result.status,
+                log10_states=math.log10(result.states) if result.states else None,
+                states=str(result.states), components=len(result.components),
+                largest=len(largest.positioners) if largest else 0,
+                nodes=max((c.nodes for c in result.components), default=0),
+                synthesis_s=result.seconds["synthesis"], total_s=seconds, mib=mib)
+
+
+def run_with_budget(case: dict, budget: float) -> dict:
+    try:
+        child = subprocess.run([sys.executable, __file__, "--case", json.dumps(case)],
+                               capture_output=True, text=True, timeout=budget)
+    except subprocess.TimeoutExpired:
+        return dict(case, status=f"over {budget:.0f} s")
+    if child.returncode != 0:
+        return dict(case, status="failed: " + (child.stderr.strip().splitlines() or ["?"])[-1])
+    return json.loads(child.stdout.strip().splitlines()[-1])
+
+
+HEADER = ("| n | model | res ° | seed | engine | order | status | log10 states | components "
+          "(largest) | BDD nodes | synthesis s | total s | peak MiB |\n"
+          "|---:|---|---:|---:|---|---|---|---:|---|---:|---:|---:|---:|")
+
+
+def format_row(r: dict) -> str:
+    if "log10_states" not in r:
+        return (f"| {r['n']} | {r['model']} | {r['resolution']:g} | {r['seed']} | "
+                f"{r['engine']} | {r['order']} | {r['status']} | | | | | | |")
+    log = "—" if r["log10_states"] is None else f"{r['log10_states']:.1f}"
+    nodes = f"{r['nodes']:,}" if r["engine"] == "symbolic" else "—"
+    return (f"| {r['n']} | {r['model']} | {r['resolution']:g} | {r['seed']} | {r['engine']} | "
+            f"{r['order']} | {r['status']} | {log} | {r['components']} ({r['largest']}) | "
+            f"{nodes} | {r['synthesis_s']:.2f} | {r['total_s']:.2f} | {r['mib']:.0f} |")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--case", help=argparse.SUPPRESS)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[7, 19, 37, 61, 91])
+    parser.add_argument("--resolutions", type=float, nargs="+", default=[15.0, 30.0])
+    parser.add_argument("--models", nargs="+", default=["path"], choices=["path", "grid"])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--orders", nargs="+", default=["bfs", "index"],
+                        choices=["bfs", "rcm", "index"])
+    parser.add_argument("--explicit-up-to", type=int, default=19,
+                        help="also run the explicit engine on planes up to this size")
+    parser.add_argument("--budget", type=float, default=600.0,
+                        help="seconds per case (default 600)")
+    parser.add_argument("--quick", action="store_true", help="7 and 19 positioners, one seed")
+    args = parser.parse_args(argv)
+    if args.case:
+        print(json.dumps(run_case(json.loads(args.case))))
+        return 0
+    if args.quick:
+        args.sizes, args.seeds, args.budget = [7, 19], 1, 120.0
+    print(HEADER, flush=True)
+    for n in args.sizes:
+        for model in args.models:
+            for resolution in args.resolutions:
+                for seed in range(args.seeds):
+                    runs = [("symbolic", order) for order in args.orders]
+                    if n <= args.explicit_up_to:
+                        runs.append(("explicit", "—"))
+                    for engine, order in runs:
+                        case = dict(n=n, model=model, resolution=resolution, seed=seed,
+                                    engine=engine, order=order if order != "—" else "bfs",
+                                    max_states=20_000_000)
+                        row = run_with_budget(case, args.budget)
+                        row["order"] = order
+                        print(format_row(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
