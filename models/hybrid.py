@@ -300,22 +300,27 @@ def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
     ci, cj = i_of[candidates], j_of[candidates]
     segments = arm_segments(spec, centers, proposal[:, 0], proposal[:, 1])
     now = segments_clearance(spec, segments[ci], segments[cj])
+    held = np.zeros(centers.shape[0], dtype=bool)   # positioners already sent back
     for attempt in range(8):
         after[candidates] = now
         bad = (now < d_c) & (now < before[candidates])
         if not bad.any():
             return proposal, after, checked
-        if attempt < 4:
-            lower = np.where(rank[ci[bad]] < rank[cj[bad]], ci[bad], cj[bad])
-        else:
-            lower = np.concatenate([ci[bad], cj[bad]])
-        lower = np.unique(lower)
-        proposal[lower] = q[lower]
-        segments[lower] = arm_segments(spec, centers[lower], proposal[lower, 0],
-                                       proposal[lower, 1])
-        reverted = np.zeros(centers.shape[0], dtype=bool)
-        reverted[lower] = True
-        affected = np.flatnonzero(reverted[ci] | reverted[cj])  # only these pairs changed
+        bi, bj = ci[bad], cj[bad]
+        lower = np.where(rank[bi] < rank[bj], bi, bj)
+        higher = np.where(rank[bi] < rank[bj], bj, bi)
+        # the lower-ranked one goes back; if it already did, the other one too
+        back = np.unique(np.where(held[lower], higher, lower))
+        back = back[~held[back]]
+        if back.size == 0:
+            break
+        proposal[back] = q[back]
+        segments[back] = arm_segments(spec, centers[back], proposal[back, 0],
+                                      proposal[back, 1])
+        moved_now = np.zeros(centers.shape[0], dtype=bool)
+        moved_now[back] = True
+        held |= moved_now
+        affected = np.flatnonzero(moved_now[ci] | moved_now[cj])  # only these pairs changed
         now[affected] = segments_clearance(spec, segments[ci[affected]], segments[cj[affected]])
     moved = np.unique(np.concatenate([ci, cj]))
     proposal[moved] = q[moved]
