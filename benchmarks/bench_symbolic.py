@@ -5,7 +5,9 @@ For each plane size, resolution, model, seed and variable order: every positione
 random target with no two final poses colliding (``assignment.scenarios.fully_assigned``),
 and the coordination supervisor is synthesized per conflict component by the symbolic engine
 (``engine="symbolic"``, BDDs through ``dd.cudd``) and, where it can, by the explicit engine
-(``engine="explicit"``, the same numbers are checked). A row reports the status, log10 of
+(``engine="explicit"``). By default the coordination supervisor first checks every
+conflicting pair alone (``pair_check``); ``--no-pair-check`` measures the engines on the
+whole fixpoint instead. A row reports the status, log10 of
 the exact state count, the BDD nodes of the largest component's supervisor, the synthesis
 seconds (collision geometry apart), the whole run's seconds and its peak memory. Every case
 runs in a child process with a time budget, so that one slow case cannot stop the table.
@@ -38,7 +40,8 @@ def run_case(case: dict) -> dict:
     _, assignment = fully_assigned(plane, seed=case["seed"])
     result, seconds, mib = peak_added(lambda: coordination_supervisor(
         plane, assignment, resolution_deg=case["resolution"], model=case["model"],
-        engine=case["engine"], order=case["order"], max_states=case["max_states"]))
+        engine=case["engine"], order=case["order"], max_states=case["max_states"],
+        pair_check=case["pair_check"]))
     largest = max(result.components, key=lambda c: len(c.positioners), default=None)
     return dict(case, status=result.status,
                 log10_states=math.log10(result.states) if result.states else None,
@@ -88,6 +91,8 @@ def main(argv=None) -> int:
                         help="also run the explicit engine on planes up to this size")
     parser.add_argument("--budget", type=float, default=600.0,
                         help="seconds per case (default 600)")
+    parser.add_argument("--no-pair-check", action="store_true",
+                        help="synthesize every component even when a pair alone blocks")
     parser.add_argument("--quick", action="store_true", help="7 and 19 positioners, one seed")
     args = parser.parse_args(argv)
     if args.case:
@@ -106,7 +111,8 @@ def main(argv=None) -> int:
                     for engine, order in runs:
                         case = dict(n=n, model=model, resolution=resolution, seed=seed,
                                     engine=engine, order=order if order != "—" else "bfs",
-                                    max_states=20_000_000)
+                                    max_states=20_000_000,
+                                    pair_check=not args.no_pair_check)
                         row = run_with_budget(case, args.budget)
                         row["order"] = order
                         print(format_row(row), flush=True)

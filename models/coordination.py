@@ -180,7 +180,8 @@ def conflict_order(positioners, edges) -> list[int]:
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
-                            order: str = "bfs") -> CoordinationResult:
+                            order: str = "bfs", pair_check: bool = True
+                            ) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
     Parameters
@@ -203,6 +204,12 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         fields either way; each component records its ``engine``.
     max_nodes : int, optional
         The symbolic engine's limit (BDD nodes); past it the component is "over_limit".
+    pair_check : bool
+        First synthesize the supervisor of every conflicting pair alone (explicitly, a few
+        hundred states each): if one is empty, so is the whole plane's (the plane's
+        supervisor, projected onto the pair, would be a controllable nonblocking behaviour of
+        the pair; docs/coordination.md), and the result is "empty" naming the pair, without
+        the component's synthesis.
     order : {"bfs", "rcm", "index"}
         The symbolic engine's order of the positioners: breadth-first in the conflict graph
         (:func:`conflict_order`), reverse Cuthill–McKee of the conflict graph, or by index
@@ -277,6 +284,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     status, reason = "ok", ""
     groups = sorted((sorted(c) for c in nx.connected_components(conflicts)),
                     key=lambda c: c[0])
+    if not reasons and pair_check:
+        reasons = _blocking_pairs(automata, pair_masks, obstacle_specs)
     if reasons:
         status, reason = "empty", "; ".join(reasons)
     else:
@@ -323,6 +332,20 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                               dict(geometry=geometry_done - started,
                                    specs=specs_done - geometry_done,
                                    synthesis=done - specs_done))
+
+
+def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[str]:
+    """Reasons for the conflicting pairs whose own supervisor is empty (a necessary condition
+    of a complete coordination of the plane: every pair must have one)."""
+    reasons = []
+    for (i, j), mask in pair_masks.items():
+        specs = [obstacle_specs[k] for k in (i, j) if k in obstacle_specs]
+        sup = supcon([automata[i].automaton, automata[j].automaton], specs,
+                     exclusions=[(0, 1, mask)])
+        if sup.n_states == 0:
+            reasons.append(f"positioners {i} and {j} block each other (their pair has no "
+                           "complete coordination)")
+    return reasons
 
 
 def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes, order):

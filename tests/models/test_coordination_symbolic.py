@@ -119,3 +119,28 @@ def test_conflict_order_is_breadth_first_from_a_least_connected_node():
     order = conflict_order(range(7), ring)
     assert order[:4] == [0, 1, 5, 6]
     assert conflict_order([5], []) == [5]
+
+
+@settings(max_examples=40)
+@given(planes())
+def test_the_pair_check_never_changes_the_answer(case):
+    """A pair that blocks alone empties the plane's supervisor: checking pairs first gives the
+    same status and sizes as synthesizing every component (it only says so sooner)."""
+    plane, a, resolution = case
+    checked = coordination_supervisor(plane, a, resolution_deg=resolution)
+    full = coordination_supervisor(plane, a, resolution_deg=resolution, pair_check=False)
+    assert (checked.status, checked.states, checked.transitions) == (
+        full.status, full.states, full.transitions)
+    if "block each other" in checked.reason:
+        assert full.status == "empty"
+
+
+def test_a_blocking_pair_is_named_without_synthesizing_the_component():
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=1)
+    checked = coordination_supervisor(plane, a, resolution_deg=15)
+    assert checked.status == "empty" and "block each other" in checked.reason
+    assert checked.components == []                  # the component was never synthesized
+    full = coordination_supervisor(plane, a, resolution_deg=15, pair_check=False,
+                                   engine="symbolic")
+    assert full.status == "empty" and full.components[0].status == "empty"
