@@ -23,19 +23,66 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
-from models.coordination import coordination_supervisor  # noqa: E402
+from models.automata import positioner_automaton  # noqa: E402
+from models.collisions import collision_mask  # noqa: E402
+from models.coordination import conflict_order, coordination_supervisor  # noqa: E402
+from supervisor import Automaton  # noqa: E402
+from supervisor.symbolic import symbolic_supcon  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peer import peak_added  # noqa: E402
 
 
+def one_phase(p) -> Automaton:
+    """The waypoint graph of a positioner automaton: each move one controllable step, no
+    moving state (the abstraction the two-phase model refines; unsafe, see
+    docs/coordination.md)."""
+    i, k = p.positioner, p.waypoints.shape[0] - 1
+    steps = [(j, f"step_fwd_{i}", j + 1) for j in range(k)] + \
+            [(j + 1, f"step_back_{i}", j) for j in range(k)]
+    return Automaton.from_transitions(steps, 0, [k], controllable=[f"step_fwd_{i}",
+                                                                   f"step_back_{i}"],
+                                      states=range(k + 1))
+
+
+def run_one_phase(case: dict) -> dict:
+    """The one-phase variant: waypoint graphs, collisions tested at waypoint pairs only,
+    synthesized symbolically as one problem (conflict parts contiguous in the order)."""
+    plane = hex_focal_plane(case["n"])
+    _, assignment = fully_assigned(plane, seed=case["seed"])
+
+    def work():
+        automata = [positioner_automaton(plane, i, assignment.poses[i], case["resolution"])
+                    for i in range(case["n"])]
+        plants = [one_phase(a) for a in automata]
+        exclusions = []
+        for i, j in plane.neighbours.tolist():
+            w_i, w_j = automata[i].waypoints.shape[0], automata[j].waypoints.shape[0]
+            mask = collision_mask(automata[i], automata[j])[:w_i, :w_j]
+            if mask.any():
+                exclusions.append((i, j, mask))
+        order = conflict_order(range(case["n"]), [(i, j) for i, j, _ in exclusions])
+        started = time.perf_counter()
+        sup = symbolic_supcon(plants, [], order=order, exclusions=exclusions)
+        return sup, time.perf_counter() - started
+
+    (sup, synthesis), seconds, mib = peak_added(work)
+    return dict(case, status="ok" if sup.n_states else "empty",
+                log10_states=math.log10(sup.n_states) if sup.n_states else None,
+                states=str(sup.n_states), components=1, largest=case["n"], nodes=sup.n_nodes,
+                synthesis_s=synthesis, total_s=seconds, mib=mib)
+
+
 def run_case(case: dict) -> dict:
+    if case.get("model") == "path1":
+        return run_one_phase(case)
     plane = hex_focal_plane(case["n"])
     _, assignment = fully_assigned(plane, seed=case["seed"])
     result, seconds, mib = peak_added(lambda: coordination_supervisor(
@@ -83,7 +130,10 @@ def main(argv=None) -> int:
     parser.add_argument("--case", help=argparse.SUPPRESS)
     parser.add_argument("--sizes", type=int, nargs="+", default=[7, 19, 37, 61, 91])
     parser.add_argument("--resolutions", type=float, nargs="+", default=[15.0, 30.0])
-    parser.add_argument("--models", nargs="+", default=["path"], choices=["path", "grid"])
+    parser.add_argument("--models", nargs="+", default=["path"],
+                        choices=["path", "path1", "grid"],
+                        help="path: the two-phase path model; path1: its one-phase "
+                             "abstraction (symbolic, whole plane, conflict-graph order); grid")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--orders", nargs="+", default=["bfs", "index"],
                         choices=["bfs", "rcm", "index"])
@@ -106,7 +156,9 @@ def main(argv=None) -> int:
             for resolution in args.resolutions:
                 for seed in range(args.seeds):
                     runs = [("symbolic", order) for order in args.orders]
-                    if n <= args.explicit_up_to:
+                    if model == "path1":
+                        runs = [("symbolic", "bfs")]
+                    elif n <= args.explicit_up_to:
                         runs.append(("explicit", "—"))
                     for engine, order in runs:
                         case = dict(n=n, model=model, resolution=resolution, seed=seed,
