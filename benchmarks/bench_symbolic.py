@@ -125,9 +125,73 @@ def format_row(r: dict) -> str:
             f"{nodes} | {r['synthesis_s']:.2f} | {r['total_s']:.2f} | {r['mib']:.0f} |")
 
 
+def read_table(path) -> list[dict]:
+    """Rows of a table this script printed (saved in benchmarks/results/)."""
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 13 or not cells[0].isdigit():
+            continue
+        rows.append(dict(n=int(cells[0]), model=cells[1], engine=cells[4], order=cells[5],
+                         status=cells[6],
+                         log10=float(cells[7]) if cells[7] not in ("", "—") else None,
+                         nodes=int(cells[9].replace(",", "")) if cells[9] not in ("", "—")
+                         else None,
+                         synthesis=float(cells[10]) if cells[10] else None))
+    return rows
+
+
+def plot(tables: list[str], path: str) -> None:
+    """Synthesis seconds (left) and, where a supervisor exists, log10 states and BDD nodes
+    (right) against the positioners, one series per table × engine × order."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    for t, table in enumerate(tables):
+        rows = read_table(table)
+        label = Path(table).stem.replace("symbolic_", "").replace("_", " ")
+        for k, key in enumerate(sorted({(r["engine"], r["order"], r["model"]) for r in rows})):
+            mine = [r for r in rows if (r["engine"], r["order"], r["model"]) == key]
+            done = [r for r in mine if r["synthesis"] is not None]
+            over = [r for r in mine if r["synthesis"] is None]
+            name = f"{label}: {key[2]} {key[0]}" + (f" {key[1]}" if key[1] != "—" else "")
+            style = dict(color=plt.cm.tab20((3 * t + k) % 20))
+            left.scatter([r["n"] for r in done], [r["synthesis"] for r in done], s=14,
+                         label=name, **style)
+            if over:
+                left.scatter([r["n"] for r in over], [240.0] * len(over), marker="^", s=30,
+                             **style)
+            ok = [r for r in mine if r["log10"] is not None]
+            if ok:
+                right.scatter([r["n"] for r in ok], [r["log10"] for r in ok], marker="o",
+                              **style)
+                right.scatter([r["n"] for r in ok if r["nodes"]],
+                              [math.log10(r["nodes"]) for r in ok if r["nodes"]], marker="x",
+                              **style)
+    left.set_yscale("log")
+    left.set_xlabel("positioners (fully assigned plane)")
+    left.set_ylabel("synthesis seconds (▲: over the budget)")
+    left.legend(fontsize=6)
+    left.grid(alpha=0.3)
+    right.set_xlabel("positioners")
+    right.set_ylabel("log10 states (o), log10 BDD nodes (x)")
+    right.set_title("supervisors that exist", fontsize=8)
+    right.grid(alpha=0.3)
+    right.set_xlim(left.get_xlim())
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--case", help=argparse.SUPPRESS)
+    parser.add_argument("--plot", nargs="+", metavar="TABLE.md",
+                        help="instead of running: plot saved tables (benchmarks/results/) "
+                             "into docs/symbolic.png")
     parser.add_argument("--sizes", type=int, nargs="+", default=[7, 19, 37, 61, 91])
     parser.add_argument("--resolutions", type=float, nargs="+", default=[15.0, 30.0])
     parser.add_argument("--models", nargs="+", default=["path"],
@@ -147,6 +211,11 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.case:
         print(json.dumps(run_case(json.loads(args.case))))
+        return 0
+    if args.plot:
+        target = Path(__file__).resolve().parents[1] / "docs" / "symbolic.png"
+        plot(args.plot, str(target))
+        print(f"wrote {target}")
         return 0
     if args.quick:
         args.sizes, args.seeds, args.budget = [7, 19], 1, 120.0
