@@ -428,9 +428,16 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     bdd.configure(reordering=False)
     enc = _Encoding(bdd, components, order)
 
+    calls = [0]
+
     def check(where: str):
-        if max_nodes is not None and len(bdd) > max_nodes:
-            raise NodeLimitError(f"symbolic supcon: the BDDs reached {len(bdd):,} nodes "
+        # counting the manager's nodes costs a pass over its tables: every 16th step
+        calls[0] += 1
+        if max_nodes is None or calls[0] % 16:
+            return
+        nodes = len(bdd)
+        if nodes > max_nodes:
+            raise NodeLimitError(f"symbolic supcon: the BDDs reached {nodes:,} nodes "
                                  f"(max_nodes={max_nodes:,}) while {where}")
 
     problem = _Problem(enc, components, events, tuple(controllable.tolist()))
