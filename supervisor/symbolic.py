@@ -569,10 +569,10 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         return all((_image(bdd, enc, g.components, g.relation, states) & ~states) == bdd.false
                    for g in groups if g.relation != bdd.false)
 
-    def backward(target, within, uncontrollable_only=False):
+    def backward(target, within, uncontrollable_only=False, closed=None):
         """Backward reachability inside ``within``; when ``within`` is closed under every
         move, paths cannot leave it and the closed relations search without restriction."""
-        if forward_closed(within):
+        if closed if closed is not None else forward_closed(within):
             relations = closed_uncontrollable if uncontrollable_only else closed_every
             return saturate(target & within, _preimage, relations) & within
         relations = uncontrollable if uncontrollable_only else every
@@ -586,9 +586,10 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         good &= ~condition
     while True:
         removed = reach & ~good   # and what reaches it through uncontrollable transitions
-        lost = backward(removed, reach, uncontrollable_only=True)
+        lost = backward(removed, reach, uncontrollable_only=True, closed=True)
         next_good = good & ~lost
-        next_good = backward(marked & next_good, next_good)
+        next_good = backward(marked & next_good, next_good,
+                             closed=True if next_good == reach else None)
         if next_good == good:
             break
         good = next_good
