@@ -199,8 +199,8 @@ def main(argv=None) -> int:
                         help="path: the two-phase path model; path1: its one-phase "
                              "abstraction (symbolic, whole plane, conflict-graph order); grid")
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--orders", nargs="+", default=["bfs", "index"],
-                        choices=["bfs", "rcm", "index"])
+    parser.add_argument("--orders", nargs="+", default=["rcm", "bfs"],
+                        choices=["rcm", "bfs", "index"])
     parser.add_argument("--explicit-up-to", type=int, default=19,
                         help="also run the explicit engine on planes up to this size")
     parser.add_argument("--budget", type=float, default=600.0,

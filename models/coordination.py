@@ -31,7 +31,7 @@ __all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "
            "coordination_supervisor", "conflict_order", "replay", "shortest_accepted_string"]
 
 ENGINES = ("explicit", "symbolic", "auto")
-ORDERS = ("bfs", "rcm", "index")
+ORDERS = ("rcm", "bfs", "index")
 AUTO_SYMBOLIC_ABOVE = 10 ** 6
 """``engine="auto"``: components whose plant product has more states go symbolic."""
 
@@ -180,7 +180,7 @@ def conflict_order(positioners, edges) -> list[int]:
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
-                            order: str = "bfs", pair_check: bool = True
+                            order: str = "rcm", pair_check: bool = True
                             ) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
@@ -197,8 +197,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         explicit engine's limit.
     engine : {"explicit", "symbolic", "auto"}
         ``explicit``: :func:`~supervisor.synthesis.supcon`; ``symbolic``:
-        :func:`~supervisor.symbolic.symbolic_supcon` on BDDs, positioners in the
-        breadth-first order of the conflict graph (:func:`conflict_order`); ``auto``:
+        :func:`~supervisor.symbolic.symbolic_supcon` on BDDs, positioners in ``order``;
+        ``auto``:
         symbolic for components whose plant product passes ``AUTO_SYMBOLIC_ABOVE`` states
         (explicit, with a warning, when ``dd.cudd`` is missing). The result has the same
         fields either way; each component records its ``engine``.
@@ -210,10 +210,11 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         supervisor, projected onto the pair, would be a controllable nonblocking behaviour of
         the pair; docs/coordination.md), and the result is "empty" naming the pair, without
         the component's synthesis.
-    order : {"bfs", "rcm", "index"}
-        The symbolic engine's order of the positioners: breadth-first in the conflict graph
-        (:func:`conflict_order`), reverse Cuthill–McKee of the conflict graph, or by index
-        (the hexagonal spiral).
+    order : {"rcm", "bfs", "index"}
+        The symbolic engine's order of the positioners: reverse Cuthill–McKee of the
+        conflict graph (the default, fastest in docs/symbolic.md's measurements),
+        breadth-first in the conflict graph (:func:`conflict_order`), or by index (the
+        hexagonal spiral).
 
     Examples
     --------
