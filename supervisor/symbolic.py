@@ -110,9 +110,21 @@ class _Encoding:
         """The BDD of the states of component ``k`` where ``mask`` is true."""
         return _from_minterms(self.bdd, np.flatnonzero(mask), self.x[k])
 
+    def assignment(self, state) -> dict:
+        """The current bits of a tuple of component states (``{k: s}`` or a sequence)."""
+        pairs = state.items() if isinstance(state, dict) else enumerate(state)
+        return {name: bool((s >> (self.bits[k] - 1 - b)) & 1)
+                for k, s in pairs for b, name in enumerate(self.x[k])}
+
+    def decode(self, assignment: dict) -> tuple[int, ...]:
+        """The tuple of component states of an assignment to the current bits."""
+        return tuple(sum(int(assignment[name]) << (self.bits[k] - 1 - b)
+                         for b, name in enumerate(self.x[k]))
+                     for k in range(len(self.x)))
+
     def state(self, k: int, s: int):
-        return self.bdd.cube({name: bool((s >> (self.bits[k] - 1 - b)) & 1)
-                              for b, name in enumerate(self.x[k])})
+        """The BDD of component ``k`` in state ``s``."""
+        return self.bdd.cube(self.assignment({k: s}))
 
     def relation(self, k: int, src: np.ndarray, dst: np.ndarray):
         """The BDD over (x_k, y_k) of the pairs ``src → dst``, bits interleaved."""
@@ -252,20 +264,6 @@ class SymbolicSupervisor:
             total += count_assignments(bdd, self._set & p.per_event[name] & target, names)
         return total
 
-    def _encode(self, state: tuple) -> dict:
-        enc = self._problem.enc
-        assignment = {}
-        for k, s in enumerate(state):
-            for b, name in enumerate(enc.x[k]):
-                assignment[name] = bool((s >> (enc.bits[k] - 1 - b)) & 1)
-        return assignment
-
-    def _decode(self, assignment: dict) -> tuple[int, ...]:
-        enc = self._problem.enc
-        return tuple(sum(int(assignment[name]) << (enc.bits[k] - 1 - b)
-                         for b, name in enumerate(enc.x[k]))
-                     for k in range(len(self.components)))
-
     def __contains__(self, state) -> bool:
         """Whether the component-state tuple ``state`` is a state of the supervisor."""
         state = tuple(int(s) for s in state)
@@ -273,7 +271,7 @@ class SymbolicSupervisor:
             raise ValueError(f"a state has {len(self.components)} components, got {len(state)}")
         if any(not 0 <= s < a.n_states for s, a in zip(state, self.components)):
             return False
-        return self._problem.bdd.let(self._encode(state), self._set) == self._problem.bdd.true
+        return self._problem.bdd.let(self._problem.enc.assignment(state), self._set) == self._problem.bdd.true
 
     def states(self, max_states: int | None = None) -> list[tuple[int, ...]]:
         """Every state as a tuple of component states, sorted; :class:`StateLimitError`
@@ -281,7 +279,7 @@ class SymbolicSupervisor:
         if max_states is not None and self.n_states > max_states:
             raise StateLimitError("to_explicit", self.n_states, max_states)
         p = self._problem
-        return sorted(self._decode(a) for a in p.bdd.pick_iter(self._set,
+        return sorted(self._problem.enc.decode(a) for a in p.bdd.pick_iter(self._set,
                                                                 care_vars=p.current))
 
     def _successor(self, state: tuple, event: str):
@@ -336,14 +334,14 @@ class SymbolicSupervisor:
                 raise ValueError("no marked state is reachable")
             layers.append(frontier)
             seen |= frontier
-        goal = self._decode(next(bdd.pick_iter(layers[-1] & p.marked, care_vars=p.current)))
+        goal = self._problem.enc.decode(next(bdd.pick_iter(layers[-1] & p.marked, care_vars=p.current)))
         events: list[str] = []
         for layer in reversed(layers[:-1]):
-            cube = bdd.cube(self._encode(goal))
+            cube = bdd.cube(self._problem.enc.assignment(goal))
             for event in p.events:
                 sources = _preimage(bdd, enc, p.owners[event], p.per_event[event], cube) & layer
                 if sources != bdd.false:
-                    goal = self._decode(next(bdd.pick_iter(sources, care_vars=p.current)))
+                    goal = self._problem.enc.decode(next(bdd.pick_iter(sources, care_vars=p.current)))
                     events.append(event)
                     break
         events.reverse()
