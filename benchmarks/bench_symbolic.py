@@ -30,26 +30,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
-from models.automata import positioner_automaton  # noqa: E402
+from models.automata import one_phase_abstraction, positioner_automaton  # noqa: E402
 from models.collisions import collision_mask  # noqa: E402
 from models.coordination import conflict_order, coordination_supervisor  # noqa: E402
-from supervisor import Automaton  # noqa: E402
 from supervisor.symbolic import symbolic_supcon  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peer import peak_added  # noqa: E402
-
-
-def one_phase(p) -> Automaton:
-    """The waypoint graph of a positioner automaton: each move one controllable step, no
-    moving state (the abstraction the two-phase model refines; unsafe, see
-    docs/coordination.md)."""
-    i, k = p.positioner, p.waypoints.shape[0] - 1
-    steps = [(j, f"step_fwd_{i}", j + 1) for j in range(k)] + \
-            [(j + 1, f"step_back_{i}", j) for j in range(k)]
-    return Automaton.from_transitions(steps, 0, [k], controllable=[f"step_fwd_{i}",
-                                                                   f"step_back_{i}"],
-                                      states=range(k + 1))
 
 
 def run_one_phase(case: dict) -> dict:
@@ -61,7 +48,7 @@ def run_one_phase(case: dict) -> dict:
     def work():
         automata = [positioner_automaton(plane, i, assignment.poses[i], case["resolution"])
                     for i in range(case["n"])]
-        plants = [one_phase(a) for a in automata]
+        plants = [one_phase_abstraction(a) for a in automata]
         exclusions = []
         for i, j in plane.neighbours.tolist():
             w_i, w_j = automata[i].waypoints.shape[0], automata[j].waypoints.shape[0]

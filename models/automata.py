@@ -31,7 +31,8 @@ from models.focal_plane import FocalPlane
 from models.geometry import _QUAD_SEGS, PositionerSpec, arm_segments, home_pose
 from supervisor import Automaton
 
-__all__ = ["PositionerAutomaton", "positioner_automaton", "sweep_samples", "MODELS",
+__all__ = ["PositionerAutomaton", "positioner_automaton", "sweep_samples", "one_phase_abstraction",
+           "MODELS",
            "POLYGON_TOLERANCE_MM"]
 
 MODELS = ("path", "grid")
@@ -309,3 +310,24 @@ def positioner_automaton(focal_plane: FocalPlane, i: int, target_pose, resolutio
         array.setflags(write=False)
     return PositionerAutomaton(int(i), model, automaton, waypoints, segments, state_region,
                                move, np.array(focal_plane.centers[int(i)]), spec, step)
+
+
+def one_phase_abstraction(p: PositionerAutomaton) -> Automaton:
+    """The waypoint graph of a path-model positioner automaton: each move one controllable
+    step (``step_fwd_i``, ``step_back_i``), no moving state. It is the abstraction the
+    two-phase model refines, and unsafe: it misses the sweeps between waypoints
+    (docs/coordination.md). Its states are the waypoints, numbered as in ``p``.
+
+    Examples
+    --------
+    >>> from models.focal_plane import hex_focal_plane
+    >>> p = positioner_automaton(hex_focal_plane(7), 0, (60.0, -90.0), resolution_deg=15)
+    >>> one_phase_abstraction(p).n_states == p.waypoints.shape[0]
+    True
+    """
+    i, k = p.positioner, p.waypoints.shape[0] - 1
+    steps = [(j, f"step_fwd_{i}", j + 1) for j in range(k)] + \
+            [(j + 1, f"step_back_{i}", j) for j in range(k)]
+    return Automaton.from_transitions(steps, 0, [k], controllable=[f"step_fwd_{i}",
+                                                                   f"step_back_{i}"],
+                                      states=range(k + 1))

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from assignment import Assignment, assign
 from assignment.scenarios import fully_assigned
 from models import FocalPlane, Targets, clearance, hex_focal_plane, random_targets
-from models.automata import positioner_automaton, sweep_samples
+from models.automata import one_phase_abstraction, positioner_automaton, sweep_samples
 from models.collisions import collision_mask, collision_spec, obstacle_spec
 from models.coordination import Schedule, coordination_supervisor, replay
 from supervisor import Automaton, is_controllable, is_nonblocking, supcon, sync
@@ -170,16 +170,6 @@ def test_monolithic_supervisor_equals_the_product_of_components(n, seed):
 
 
 # -- what the two phases buy ------------------------------------------------------------------
-
-def one_phase_abstraction(p):
-    """The waypoint graph of a positioner: each move one controllable step, no moving state."""
-    i, k = p.positioner, p.waypoints.shape[0] - 1
-    steps = [(j, f"step_fwd_{i}", j + 1) for j in range(k)] + \
-            [(j + 1, f"step_back_{i}", j) for j in range(k)]
-    return Automaton.from_transitions(steps, 0, [k], controllable=[f"step_fwd_{i}",
-                                                                   f"step_back_{i}"],
-                                      states=range(k + 1))
-
 
 def test_two_phase_model_forbids_what_the_one_phase_abstraction_lets_collide():
     """The one-phase abstraction (waypoints only, every move a single controllable event, the
