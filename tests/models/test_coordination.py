@@ -7,13 +7,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assignment import Assignment, assign
+from assignment import Assignment
 from assignment.scenarios import fully_assigned
-from models import FocalPlane, Targets, clearance, hex_focal_plane, random_targets
+from models import FocalPlane, Targets, clearance, hex_focal_plane
 from models.automata import one_phase_abstraction, positioner_automaton, sweep_samples
 from models.collisions import collision_mask, collision_spec, obstacle_spec
 from models.coordination import Schedule, coordination_supervisor, replay
 from supervisor import Automaton, is_controllable, is_nonblocking, supcon, sync
+from tests.models.strategies import assigned_planes
 
 PAIR = FocalPlane([[0.0, 0.0], [25.0, 0.0]])
 
@@ -247,18 +248,8 @@ def exact_state_clearance(plane, p, q, step_mm=0.1):
     return out[np.ix_(p.state_region, q.state_region)]
 
 
-@st.composite
-def scenarios(draw):
-    n = draw(st.integers(2, 4))
-    seed = draw(st.integers(0, 10 ** 6))
-    plane = hex_focal_plane(n)
-    if draw(st.booleans()):
-        field, a = fully_assigned(plane, seed=seed)
-    else:
-        field = random_targets(plane, n, seed=seed)
-        a = assign(plane, field, draw(st.sampled_from(["oas", "random", "target_based"])),
-                   seed=seed)
-    return plane, a, draw(st.sampled_from([30.0, 40.0, 50.0]))
+def scenarios():
+    return assigned_planes(4, ["oas", "random", "target_based"], [30.0, 40.0, 50.0])
 
 
 @settings(max_examples=30)

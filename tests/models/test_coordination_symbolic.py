@@ -2,30 +2,19 @@
 
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
-from assignment import assign
 from assignment.scenarios import fully_assigned
-from models import hex_focal_plane, random_targets
+from models import hex_focal_plane
 from models import coordination
 from models.coordination import conflict_order, coordination_supervisor, replay
 from supervisor import language_equal
+from tests.models.strategies import assigned_planes
 
 pytest.importorskip("dd.cudd")
 
 
-@st.composite
-def planes(draw):
-    n = draw(st.integers(2, 5))
-    seed = draw(st.integers(0, 10 ** 6))
-    plane = hex_focal_plane(n)
-    if draw(st.booleans()):
-        _, a = fully_assigned(plane, seed=seed)
-    else:
-        field = random_targets(plane, n, seed=seed)
-        a = assign(plane, field, draw(st.sampled_from(["oas", "random", "drainage"])),
-                   seed=seed)
-    return plane, a, draw(st.sampled_from([20.0, 30.0, 45.0]))
+def planes():
+    return assigned_planes(5, ["oas", "random", "drainage"], [20.0, 30.0, 45.0])
 
 
 @settings(max_examples=40)
