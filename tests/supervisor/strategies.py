@@ -6,6 +6,7 @@ drawn independently never disagree: ``a b c`` are controllable, ``u v w`` uncont
 
 from __future__ import annotations
 
+import numpy as np
 from hypothesis import strategies as st
 
 from supervisor import Automaton
@@ -42,3 +43,14 @@ def plant_and_spec(draw, max_states: int = 6):
     spec_events = draw(st.lists(st.sampled_from(plant.events), min_size=1, unique=True))
     spec = draw(automata(max_states=max_states, events=tuple(spec_events)))
     return plant, spec
+
+
+def renamed_copy(automaton: Automaton, suffix: str = "2") -> Automaton:
+    """The same automaton over fresh event names (``e + suffix``): a second component that
+    interleaves with the first."""
+    rename = {e: e + suffix for e in automaton.events}
+    return Automaton.from_transitions(
+        [(s, rename[e], d) for s, e, d in automaton.transitions()], automaton.init,
+        np.flatnonzero(automaton.marked).tolist(),
+        controllable=[rename[e] for e in automaton.controllable_events],
+        events=[rename[e] for e in automaton.events], states=range(automaton.n_states))

@@ -9,7 +9,7 @@ from supervisor import (Automaton, accessible, is_controllable, is_nonblocking, 
 from supervisor.composition import PLANT, SPEC, compose
 from supervisor.reachability import coaccessible_mask
 from supervisor.synthesis import controllable_nonblocking_states
-from tests.supervisor.strategies import automata, plant_and_spec
+from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy
 
 EXAMPLES = settings(max_examples=120, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -118,13 +118,7 @@ def test_exclusions_equal_the_mutex_spec_automaton(case, seed):
 
     plant, spec = case
     rng = np.random.default_rng(seed)
-    # a second plant over fresh events, so that the pair interleaves
-    rename = {e: e + "2" for e in plant.events}
-    other = Automaton.from_transitions(
-        [(s, rename[e], d) for s, e, d in plant.transitions()], plant.init,
-        np.flatnonzero(plant.marked).tolist(),
-        controllable=[rename[e] for e in plant.controllable_events],
-        events=[rename[e] for e in plant.events], states=range(plant.n_states))
+    other = renamed_copy(plant)   # a second plant over fresh events: the pair interleaves
     forbidden = rng.random((plant.n_states, other.n_states)) < 0.2
     pair = sync(plant, other)
     t = pair.state_tuples()

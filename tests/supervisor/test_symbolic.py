@@ -12,7 +12,7 @@ pytest.importorskip("dd.cudd")
 from supervisor.symbolic import (  # noqa: E402
     NodeLimitError, count_assignments, symbolic_supcon,
 )
-from tests.supervisor.strategies import automata, plant_and_spec  # noqa: E402
+from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy  # noqa: E402
 from tests.supervisor.wonham import small_factory, transfer_line  # noqa: E402
 
 
@@ -72,12 +72,7 @@ def test_symbolic_equals_explicit_on_products(plants, spec, reorder):
 @given(plant_and_spec(), st.integers(0, 2 ** 32 - 1))
 def test_symbolic_exclusions_equal_explicit_exclusions(case, seed):
     plant, spec = case
-    rename = {e: e + "2" for e in plant.events}
-    other = Automaton.from_transitions(
-        [(s, rename[e], d) for s, e, d in plant.transitions()], plant.init,
-        np.flatnonzero(plant.marked).tolist(),
-        controllable=[rename[e] for e in plant.controllable_events],
-        events=[rename[e] for e in plant.events], states=range(plant.n_states))
+    other = renamed_copy(plant)
     forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.25
     for specs in ([spec], []):
         explicit = supcon([plant, other], specs, exclusions=[(0, 1, forbidden)])
