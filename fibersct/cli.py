@@ -14,7 +14,7 @@ import numpy as np
 import supervisor
 from assignment import ASSIGNERS
 from fibersct.metrics import summarize
-from fibersct.report import format_summary, write_summary
+from fibersct.report import format_summary, format_table, write_summary
 from fibersct.results import ResultsDirectory, StudyError
 from fibersct.runner import default_jobs, run_tasks
 from fibersct.scenarios import DEFAULT_ASSIGNERS, HybridStudy, StatesStudy
@@ -210,12 +210,7 @@ def _assign(args: argparse.Namespace) -> int:
     else:
         cells = [[f"{r[k]:.3f}" if isinstance(r[k], float) else str(r[k]) for k in keys]
                  for r in rows]
-        widths = [max(len(k), *(len(c[x]) for c in cells)) for x, k in enumerate(keys)]
-        print("  ".join(k.rjust(w) if x else k.ljust(w) for x, (k, w)
-                        in enumerate(zip(keys, widths))))
-        for c in cells:
-            print("  ".join(v.rjust(w) if x else v.ljust(w) for x, (v, w)
-                            in enumerate(zip(c, widths))))
+        sys.stdout.write(format_table(keys, cells, left=1))
         print(f"\n{plane.n_positioners} positioners, {len(field)} targets; figure: {figure}, "
               f"metrics: {out / 'metrics.csv'}")
     return 0

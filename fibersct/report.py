@@ -12,7 +12,7 @@ import io
 import json
 from pathlib import Path
 
-__all__ = ["format_summary", "write_summary"]
+__all__ = ["format_summary", "format_table", "write_summary"]
 
 _COLUMNS = {
     "states": [
@@ -88,9 +88,15 @@ def format_summary(command: str, rows: list[dict], fmt: str) -> str:
         return "\n".join(lines) + "\n"
     if fmt != "table":
         raise ValueError(f"unknown format {fmt!r}")
+    return format_table(titles, body, left=2)
+
+
+def format_table(titles: list[str], body: list[list[str]], left: int = 1) -> str:
+    """A plain-text table: the first ``left`` columns left-aligned, the others right-aligned,
+    a rule under the titles."""
     widths = [max(len(t), *(len(c[x]) for c in body)) if body else len(t)
               for x, t in enumerate(titles)]
-    align = [str.ljust if x < 2 else str.rjust for x in range(len(titles))]
+    align = [str.ljust if x < left else str.rjust for x in range(len(titles))]
     lines = ["  ".join(a(t, w) for a, t, w in zip(align, titles, widths))]
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(a(c, w) for a, c, w in zip(align, cells, widths)) for cells in body]
