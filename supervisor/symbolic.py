@@ -103,8 +103,12 @@ class _Encoding:
                 names += [xb, yb, zb]   # z: the middle state when relations are composed
         bdd.declare(*names)
         self.level_of = {name: bdd.level_of_var(name) for name in names}
-        self.to_next = {k: dict(zip(self.x[k], self.y[k])) for k in range(len(components))}
-        self.to_current = {k: dict(zip(self.y[k], self.x[k])) for k in range(len(components))}
+
+    def renaming(self, components, source: str, target: str) -> dict:
+        """Variable renaming of the given components' bits, from one copy to another
+        (``"x"``, ``"y"`` or ``"z"``)."""
+        first, second = getattr(self, source), getattr(self, target)
+        return {a: b for k in components for a, b in zip(first[k], second[k])}
 
     def states(self, k: int, mask: np.ndarray):
         """The BDD of the states of component ``k`` where ``mask`` is true."""
@@ -254,14 +258,13 @@ class SymbolicSupervisor:
         p = self._problem
         bdd, enc = p.bdd, p.enc
         total = 0
+        targets: dict[tuple, object] = {}   # the set on the next bits, per moving components
         for name in p.events:
-            ks = p.owners[name]
-            rename = {}
-            for k in ks:
-                rename.update(enc.to_next[k])
-            target = bdd.let(rename, self._set)
+            ks = tuple(p.owners[name])
+            if ks not in targets:
+                targets[ks] = bdd.let(enc.renaming(ks, "x", "y"), self._set)
             names = p.current + [n for k in ks for n in enc.y[k]]
-            total += count_assignments(bdd, self._set & p.per_event[name] & target, names)
+            total += count_assignments(bdd, self._set & p.per_event[name] & targets[ks], names)
         return total
 
     def __contains__(self, state) -> bool:
@@ -351,19 +354,13 @@ class SymbolicSupervisor:
 def _image(bdd, enc, components, relation, u):
     from dd.cudd import and_exists
     qvars = [n for k in components for n in enc.x[k]]
-    rename = {}
-    for k in components:
-        rename.update(enc.to_current[k])
-    return bdd.let(rename, and_exists(u, relation, qvars))
+    return bdd.let(enc.renaming(components, "y", "x"), and_exists(u, relation, qvars))
 
 
 def _preimage(bdd, enc, components, relation, u):
     from dd.cudd import and_exists
-    rename = {}
-    for k in components:
-        rename.update(enc.to_next[k])
     qvars = [n for k in components for n in enc.y[k]]
-    return and_exists(relation, bdd.let(rename, u), qvars)
+    return and_exists(relation, bdd.let(enc.renaming(components, "x", "y"), u), qvars)
 
 
 def symbolic_supcon(plant: Automaton | Sequence[Automaton],
@@ -491,9 +488,7 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
             relation |= problem.per_event[name]
             if not flag[name]:
                 uncontrollable |= problem.per_event[name]
-        rename = {}
-        for k in ks:
-            rename.update(enc.to_next[k])
+        rename = enc.renaming(ks, "x", "y")
         into = bdd.false
         for k, l, pair in pairs:
             if k in ks or l in ks:
@@ -517,10 +512,8 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         fixed), by repeated squaring through the middle copy ``z`` of the group's bits."""
         if relation == bdd.false:
             return relation
-        x_to_z, y_to_z = {}, {}
-        for k in g.components:
-            x_to_z.update(zip(enc.x[k], enc.z[k]))
-            y_to_z.update(zip(enc.y[k], enc.z[k]))
+        x_to_z = enc.renaming(g.components, "x", "z")
+        y_to_z = enc.renaming(g.components, "y", "z")
         middle = [n for k in g.components for n in enc.z[k]]
         closed = relation
         while True:
