@@ -88,10 +88,6 @@ class _Study:
             raise ValueError(f"targets per positioner must be positive, got "
                              f"{self.targets_per_positioner}")
 
-    @property
-    def command(self) -> str:
-        return self.COMMAND
-
     def tasks(self) -> list[Task]:
         """Every task, population by population, scenario by scenario."""
         return [Task(p, s, a) for p in self.populations for s in range(self.scenarios)
@@ -201,5 +197,3 @@ class HybridStudy(_Study):
             time_to_converge_s=float(times.max()) if times.size else None,
             simulated_s=result.time_s, seconds=round(time.perf_counter() - started, 6))
 
-
-STUDIES = {"states": StatesStudy, "hybrid": HybridStudy}
