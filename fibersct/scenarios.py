@@ -196,4 +196,3 @@ class HybridStudy(_Study):
             collisions=result.collisions,
             time_to_converge_s=float(times.max()) if times.size else None,
             simulated_s=result.time_s, seconds=round(time.perf_counter() - started, 6))
-
