@@ -2,9 +2,11 @@
 
 ``assign(focal_plane, targets, method, seed=...)`` with ``method`` one of ``ASSIGNERS``:
 ``oas`` (the paper), ``random``, ``drainage``, ``target_based``, ``flow``, ``matching``.
+``resolve_final_collisions`` repairs an assignment whose final poses collide.
 """
 
 from assignment.drainage import drainage
+from assignment.feasibility import resolve_final_collisions
 from assignment.flow import flow
 from assignment.matching import matching
 from assignment.metrics import AssignmentMetrics, assignment_metrics, final_pose_collisions
@@ -17,5 +19,5 @@ from assignment.target_based import target_based
 __all__ = [
     "ASSIGNERS", "Assignment", "AssignmentMetrics", "assign", "assignment_metrics",
     "default_parity", "drainage", "final_pose_collisions", "flow", "matching", "oas",
-    "random_assignment", "target_based",
+    "random_assignment", "resolve_final_collisions", "target_based",
 ]

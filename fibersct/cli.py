@@ -17,7 +17,8 @@ from fibersct.metrics import summarize
 from fibersct.report import format_summary, format_table, write_summary
 from fibersct.results import ResultsDirectory, StudyError
 from fibersct.runner import default_jobs, run_tasks
-from fibersct.scenarios import DEFAULT_ASSIGNERS, HybridStudy, StatesStudy
+from fibersct.scenarios import DEFAULT_ASSIGNERS, FINAL_COLLISIONS, HybridStudy, StatesStudy
+from models.hybrid import DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
 
 PAPER_SCENARIOS = 50
@@ -116,7 +117,9 @@ def _study_from(args: argparse.Namespace):
         return StatesStudy(resolution_deg=args.resolution, model=args.model,
                            max_states=args.max_states, engine=args.engine,
                            max_nodes=args.max_nodes, **options)
-    return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities, **options)
+    return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities,
+                       direction=args.direction, final_collisions=args.final_collisions,
+                       **options)
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -303,6 +306,16 @@ def build_parser() -> argparse.ArgumentParser:
                                           f"{hybrid_defaults.t_max_s:g})")
     hybrid.add_argument("--no-priorities", action="store_true",
                         help="switch the priority layer off")
+    hybrid.add_argument("--direction", choices=DIRECTIONS, default=hybrid_defaults.direction,
+                        help="forward: the field drives each positioner from home to its "
+                             "target (the paper's scheme); reverse: plan from the targets to "
+                             "home and play it backwards (default "
+                             f"{hybrid_defaults.direction})")
+    hybrid.add_argument("--final-collisions", choices=FINAL_COLLISIONS,
+                        default=hybrid_defaults.final_collisions,
+                        help="keep: coordinate the assignment as it is; resolve: first flip "
+                             "parities and drop the fewest targets so that no final poses "
+                             f"collide (default {hybrid_defaults.final_collisions})")
 
     assign_cmd = commands.add_parser(
         "assign", help="assign one field with several assigners: metrics and a figure",

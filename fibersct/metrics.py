@@ -8,7 +8,10 @@ Every row has ``population``, ``assigner``, ``scenarios`` and, per metric, ``<me
   taken on a log scale, the mean is the arithmetic mean, the paper's average) and
   ``synthesis_seconds`` (over all scenarios); status counts ``status_ok``, ``status_empty``,
   ``status_over_limit``.
-- ``hybrid``: ``convergence_rate``, ``deadlocks``, ``collisions`` over all scenarios.
+- ``hybrid``: ``convergence_rate`` (converged over the positioners coordinated),
+  ``convergence_of_assigned`` (converged over the positioners the assigner gave a target; the
+  same unless final collisions were resolved first), ``deadlocks``, ``collisions`` over all
+  scenarios (records written before a metric existed are left out of its statistics).
 
 A statistic without any value (no scenario ``ok``) is ``None``.
 """
@@ -25,7 +28,7 @@ __all__ = ["LOG_METRICS", "METRICS", "STATUSES", "summarize"]
 METRICS = {
     "states": ("states", "transitions", "largest_component", "modular_states",
                "synthesis_seconds"),
-    "hybrid": ("convergence_rate", "deadlocks", "collisions"),
+    "hybrid": ("convergence_rate", "convergence_of_assigned", "deadlocks", "collisions"),
 }
 LOG_METRICS = frozenset({"states", "transitions", "largest_component", "modular_states"})
 STATUSES = ("ok", "empty", "over_limit")
@@ -69,7 +72,7 @@ def summarize(command: str, records) -> list[dict]:
             if metric in LOG_METRICS:
                 values = [r[metric] for r in group if r["status"] == "ok" and r[metric] > 0]
             else:
-                values = [r[metric] for r in group]
+                values = [r[metric] for r in group if r.get(metric) is not None]
             for name, value in _statistics(values, metric in LOG_METRICS).items():
                 row[f"{metric}_{name}"] = value
         if command == "states":

@@ -32,6 +32,7 @@ _COLUMNS = {
         ("convergence median", "convergence_rate_median", "percent"),
         ("convergence mean", "convergence_rate_mean", "percent"),
         ("convergence p10–p90", ("convergence_rate_p10", "convergence_rate_p90"), "percent"),
+        ("of assigned median", "convergence_of_assigned_median", "percent"),
         ("deadlocks median", "deadlocks_median", "number"),
         ("deadlocks mean", "deadlocks_mean", "number"),
         ("collisions mean", "collisions_mean", "number"),

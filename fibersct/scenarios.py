@@ -17,13 +17,18 @@ from functools import lru_cache
 
 import numpy as np
 
-from assignment import ASSIGNERS, assign
+from assignment import ASSIGNERS, assign, final_pose_collisions, resolve_final_collisions
 from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, hex_focal_plane
-from models.hybrid import simulate
+from models.hybrid import DIRECTIONS, simulate
 from models.targets import Targets, random_targets
 
-__all__ = ["DEFAULT_ASSIGNERS", "HybridStudy", "StatesStudy", "TIMING_FIELDS", "Task",
+FINAL_COLLISIONS = ("keep", "resolve")
+"""What a hybrid task does with assigned final poses that collide: coordinate them as they
+are (``keep``, the paper's protocol), or repair the assignment first
+(:func:`~assignment.feasibility.resolve_final_collisions`)."""
+
+__all__ = ["DEFAULT_ASSIGNERS", "FINAL_COLLISIONS", "HybridStudy", "StatesStudy", "TIMING_FIELDS", "Task",
            "scenario_field", "task_seed"]
 
 DEFAULT_ASSIGNERS = ("oas", "random", "drainage", "target_based")
@@ -172,27 +177,45 @@ class HybridStudy(_Study):
     scenarios: int = 10
     t_max_s: float = 30.0
     priority_layer: bool = True
+    direction: str = "forward"
+    final_collisions: str = "keep"
 
     def __post_init__(self):
         super().__post_init__()
         if not self.t_max_s > 0:
             raise ValueError(f"t_max must be positive seconds, got {self.t_max_s}")
+        if self.direction not in DIRECTIONS:
+            raise ValueError(f"unknown direction {self.direction!r}; choose one of "
+                             f"{', '.join(DIRECTIONS)}")
+        if self.final_collisions not in FINAL_COLLISIONS:
+            raise ValueError(f"unknown final-collision handling {self.final_collisions!r}; "
+                             f"choose one of {', '.join(FINAL_COLLISIONS)}")
 
     def run(self, task: Task) -> dict:
         """The record of one task."""
         started = time.perf_counter()
-        plane, targets, assignment = self._assignment(task)
-        priorities = np.where(assignment.assigned,
-                              targets.priority[np.maximum(assignment.target_of, 0)], 0)
-        result = simulate(plane, assignment, t_max=self.t_max_s, priorities=priorities,
-                          priority_layer=self.priority_layer,
-                          seed=task_seed(self.seed, task.population, task.scenario, 2))
+        plane, targets, assigned = self._assignment(task)
+        seed = task_seed(self.seed, task.population, task.scenario, 2)
+        coordinated = assigned
+        if self.final_collisions == "resolve":
+            coordinated = resolve_final_collisions(plane, targets, assigned, seed=seed)
+        priorities = np.where(coordinated.assigned,
+                              targets.priority[np.maximum(coordinated.target_of, 0)], 0)
+        result = simulate(plane, coordinated, t_max=self.t_max_s, priorities=priorities,
+                          priority_layer=self.priority_layer, direction=self.direction,
+                          seed=seed)
         converged = int(np.count_nonzero(result.converged))
         times = result.time_to_converge[result.converged]
+        clear = np.ones(plane.n_positioners, dtype=bool)
+        clear[final_pose_collisions(plane, coordinated).ravel()] = False
         return dict(
             population=task.population, scenario=task.scenario, assigner=task.assigner,
-            assigned=assignment.n_assigned, converged=converged,
-            convergence_rate=result.convergence_rate, deadlocks=result.deadlocks,
+            assigned=assigned.n_assigned, coordinated=coordinated.n_assigned,
+            clear_finals=int(np.count_nonzero(clear & coordinated.assigned)),
+            given_up=int(np.count_nonzero(result.dropped)), converged=converged,
+            convergence_rate=result.convergence_rate,
+            convergence_of_assigned=converged / assigned.n_assigned if assigned.n_assigned
+            else 1.0, deadlocks=result.deadlocks,
             collisions=result.collisions,
             time_to_converge_s=float(times.max()) if times.size else None,
             simulated_s=result.time_s, seconds=round(time.perf_counter() - started, 6))

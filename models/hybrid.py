@@ -24,7 +24,7 @@ distance, ``D`` the avoidance distance, ``e = q − q_target`` in degrees):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -33,7 +33,13 @@ from models.geometry import (
     arm_segments, clearance, forward_kinematics, joint_speeds_deg_s, segments_clearance,
 )
 
-__all__ = ["HybridResult", "simulate"]
+__all__ = ["APPROACHES", "DIRECTIONS", "HybridResult", "simulate"]
+
+DIRECTIONS = ("forward", "reverse")
+"""``forward``: the field drives each positioner from home to its target (the paper's scheme);
+``reverse``: planned from the targets to home and played backwards (see :func:`simulate`)."""
+APPROACHES = ("line", "fold")
+"""The attraction's path: the straight joint-space line, or retract–rotate–extend."""
 
 _REFRESH_STEPS = 50  # every so many steps all pair clearances are recomputed exactly
 
@@ -52,6 +58,8 @@ class HybridResult:
     time_s: float
     final_poses: np.ndarray
     trajectory: np.ndarray | None = field(default=None, repr=False)
+    dropped: np.ndarray | None = None  # reverse plans: assigned positioners given up
+    rounds: int = 1                    # reverse plans: runs made until every kept one got home
 
 
 def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
@@ -59,21 +67,23 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              tolerance_mm: float = 0.1, attraction_gain: float = 40.0,
              repulsion_gain: float = 2.0, avoidance_mm: float = 2.0,
              zone_mm: float = 3.0, safety_brake: bool = True, deadlock_window_s: float = 1.0,
-             escape_s: float = 2.0, record: bool = False) -> HybridResult:
+             escape_s: float = 2.0, direction: str = "forward", approach: str | None = None,
+             free_positioners: str = "yield", record: bool = False) -> HybridResult:
     """Simulate hybrid coordination of every assigned positioner from home to its target.
 
     Parameters
     ----------
     focal_plane : FocalPlane
     assignment : Assignment
-        Targets (its final ``poses``); free positioners stay home as obstacles.
+        Targets (its final ``poses``); free positioners start home.
     dt : float, optional
         Control step in seconds (default the spec's, 10 ms for ``PAPER``).
     t_max : float
         Time budget in seconds; the run stops earlier once every positioner has converged.
     priorities : array_like, optional
         One priority per positioner (larger first), e.g. ``targets.priority`` of the assigned
-        targets; default equal for all. Ties are broken by a seeded order.
+        targets; default equal for all. Ties are broken by a seeded order; free positioners
+        rank below every assigned one.
     priority_layer : bool
         The priority layer on or off.
     seed : int, optional
@@ -89,15 +99,31 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     deadlock_window_s, escape_s : float
         A positioner slower than 2 % of its top speed on average over the window, away from
         its target, is deadlocked; it then outranks its neighbours for ``escape_s``.
+    direction : {"forward", "reverse"}
+        ``"forward"`` (the paper's scheme): the field drives every positioner from home to
+        its target. ``"reverse"``: plan backwards — the field drives every positioner from
+        its target to home, and the run played backwards is the coordination (see
+        docs/hybrid.md). A positioner that does not get home is retried once with the top
+        priority, then given up (it stays home and counts as not converged) and the plan is
+        made again without it; free positioners stay fixed at home.
+    approach : {"line", "fold"}, optional
+        The attraction's path: ``"line"`` the straight joint-space line to the target (the
+        navigation function of Makarem et al.); ``"fold"`` rotate alpha with the beta arm
+        folded, then turn beta (retract, rotate, extend). Default ``"line"`` forward,
+        ``"fold"`` in reverse.
+    free_positioners : {"yield", "fixed"}
+        Forward only: free positioners are pulled home but pushed aside by the repulsion
+        (``"yield"``, the default), or never move (``"fixed"``).
     record : bool
-        Keep the poses of every step (``trajectory``, shape ``(steps + 1, n, 2)``).
+        Keep the poses of every step (``trajectory``, shape ``(steps + 1, n, 2)``), in
+        forward time for both directions.
 
     Raises
     ------
     ValueError
-        For ``dt <= 0``, ``t_max <= 0``, an assignment of another focal plane, arms that start
-        in collision (coincident arms: the field is undefined there) or a field that becomes
-        non-finite: the message names the positioners.
+        For ``dt <= 0``, ``t_max <= 0``, an assignment of another focal plane, an unknown
+        option value, arms that start in collision (coincident arms: the field is undefined
+        there) or a field that becomes non-finite: the message names the positioners.
 
     Examples
     --------
@@ -120,16 +146,14 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     if assignment.target_of.shape != (n,):
         raise ValueError(f"the assignment has {assignment.target_of.size} positioners, the "
                          f"focal plane {n}: an assignment of another focal plane")
+    for name, value, allowed in (("direction", direction, DIRECTIONS),
+                                 ("approach", approach, (None, *APPROACHES)),
+                                 ("free_positioners", free_positioners, ("yield", "fixed"))):
+        if value not in allowed:
+            raise ValueError(f"{name} must be one of {[v for v in allowed if v]}, got {value!r}")
+    if approach is None:
+        approach = "line" if direction == "forward" else "fold"
     assigned = assignment.target_of >= 0
-    target = np.array(assignment.poses, dtype=float)
-    q = np.array(focal_plane.home_poses, dtype=float)
-    speed = joint_speeds_deg_s(spec)
-    centers = focal_plane.centers
-    d_c = 2 * spec.safety_mm
-    pairs = focal_plane.neighbours
-    if pairs.size:
-        pairs = pairs[assigned[pairs[:, 0]] | assigned[pairs[:, 1]]]
-    i_of, j_of = (pairs[:, 0], pairs[:, 1]) if pairs.size else (np.zeros(0, int),) * 2
     rng = np.random.default_rng(seed)
     if priorities is None:
         base = np.ones(n)
@@ -137,14 +161,174 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         base = np.asarray(priorities, dtype=float).reshape(-1)
         if base.shape != (n,) or not np.isfinite(base).all():
             raise ValueError(f"priorities must be {n} finite numbers, one per positioner")
+    if assigned.any():  # free positioners give way to every assigned one
+        base = np.where(assigned, base, base[assigned].min() - 1.0)
     # a seeded order among equal priorities: fractional offsets below one priority step
-    priority_of_target = base + rng.permutation(n) / (2.0 * max(n, 1))
-    rank_now = priority_of_target.copy()
+    rank = base + rng.permutation(n) / (2.0 * max(n, 1))
+    field = _Field(dt=dt, tolerance_mm=tolerance_mm, attraction_gain=attraction_gain,
+                   repulsion_gain=repulsion_gain, avoidance_mm=avoidance_mm, zone_mm=zone_mm,
+                   priority_layer=priority_layer, safety_brake=safety_brake,
+                   deadlock_window_s=deadlock_window_s, escape_s=escape_s, approach=approach)
+    home = np.array(focal_plane.home_poses, dtype=float)
+    target = np.array(assignment.poses, dtype=float)
+    if direction == "forward":
+        run = _run(focal_plane, home, target, assigned | (free_positioners == "yield"),
+                   assigned, rank, field, t_max, record=record)
+        converged = run.arrived
+        time_to_converge = np.where(converged, run.arrival_s, np.nan)
+        dropped = np.zeros(n, dtype=bool)
+        rounds = 1
+        trajectory = np.array(run.trajectory) if record else None
+    else:
+        run, keep, rounds = _reverse_rounds(focal_plane, home, target, assigned, rank, field,
+                                            t_max, record)
+        converged = keep.copy()
+        # forward arrival = the plan's length minus the last time it stood at its target
+        time_to_converge = np.where(converged, run.time_s - run.left_start_s, np.nan)
+        dropped = assigned & ~keep
+        trajectory = None
+        if record:
+            trajectory = np.array(run.trajectory[::-1])
+            trajectory[0] = home     # the run ends within a micrometre of home: start there
+    n_assigned = int(np.count_nonzero(assigned))
+    return HybridResult(
+        converged=converged,
+        convergence_rate=float(np.count_nonzero(converged) / n_assigned) if n_assigned else 1.0,
+        time_to_converge=time_to_converge, deadlocks=run.deadlocks,
+        collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
+        steps=run.steps, time_s=run.time_s,
+        final_poses=target * converged[:, None] + home * ~converged[:, None]
+        if direction == "reverse" else run.final_poses,
+        trajectory=trajectory, dropped=dropped, rounds=rounds)
+
+
+_REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan starts exactly there
+
+
+def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, record):
+    """Plan from the targets to home until every kept positioner gets home; returns the last
+    run, the kept positioners and the number of rounds."""
+    spec, centers = focal_plane.spec, focal_plane.centers
+    pairs = focal_plane.neighbours.reshape(-1, 2)
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = assigned.copy()
+    # precedence: a target pose that overlaps a neighbour's home must be left first
+    blocks = np.zeros(len(pairs), dtype=bool), np.zeros(len(pairs), dtype=bool)
+    if pairs.size:
+        blocks = (clearance(spec, centers[i], target[i], centers[j], home[j]) < 2 * spec.safety_mm,
+                  clearance(spec, centers[j], target[j], centers[i], home[i]) < 2 * spec.safety_mm)
+    boost = np.zeros_like(rank)
+    promoted = np.zeros_like(assigned)
+    pinned = np.zeros_like(assigned)     # free positioners that must not move
+    back = replace(field, tolerance_mm=_REVERSE_TOLERANCE_MM)
+    rounds = 0
+    while True:
+        rounds += 1
+        level = np.zeros_like(rank)
+        if pairs.size:
+            first_i = blocks[0] & keep[i] & keep[j]
+            first_j = blocks[1] & keep[i] & keep[j]
+            for _ in range(8):   # longest chains of "must leave before", cycles cut at 8
+                new = level.copy()
+                np.maximum.at(new, i[first_i], level[j[first_i]] + 1)
+                np.maximum.at(new, j[first_j], level[i[first_j]] + 1)
+                if (new == level).all():
+                    break
+                level = new
+        start = np.where(keep[:, None], target, home)
+        free = ~keep & ~pinned
+        run = _run(focal_plane, start, home, keep | free, keep, rank + 10 * level + boost,
+                   back, t_max, record=record, stop_when_stalled=True, finish=keep | free,
+                   line_only=promoted)
+        stuck = keep & ~run.arrived
+        astray = free & ~run.at_goal
+        if not stuck.any() and not astray.any():
+            return run, keep, rounds
+        pinned |= astray
+        if not stuck.any():
+            continue
+        retry = stuck & ~promoted  # once more, ahead of every neighbour, along the joint line
+        boost[retry] = 1e6
+        promoted |= retry
+        give_up = stuck & ~retry
+        keep &= ~give_up
+        # a positioner given up waits at home: a kept neighbour whose target pose collides
+        # with that home pose must go too (its plan would start in collision)
+        while give_up.any() and pairs.size:
+            poses = np.where(keep[:, None], target, home)
+            hit = clearance(spec, centers[i], poses[i], centers[j], poses[j]) < 2 * spec.safety_mm
+            worse = np.zeros_like(keep)
+            worse[i[hit & keep[i]]] = True
+            worse[j[hit & keep[j]]] = True
+            if not worse.any():
+                break
+            keep &= ~worse
+            give_up = worse
+
+
+@dataclass(frozen=True)
+class _Field:
+    """The tuning of the field, the priority layer and the brake (see :func:`simulate`)."""
+
+    dt: float
+    tolerance_mm: float
+    attraction_gain: float
+    repulsion_gain: float
+    avoidance_mm: float
+    zone_mm: float
+    priority_layer: bool
+    safety_brake: bool
+    deadlock_window_s: float
+    escape_s: float
+    approach: str
+
+
+@dataclass
+class _Run:
+    arrived: np.ndarray
+    at_goal: np.ndarray          # every positioner, counted or not
+    arrival_s: np.ndarray        # first time within tolerance of the goal
+    left_start_s: np.ndarray     # last time within tolerance of the start
+    deadlocks: int
+    collision_pairs: list
+    steps: int
+    time_s: float
+    final_poses: np.ndarray
+    trajectory: list | None
+
+
+_STALL_S = 5.0  # a reverse round ends when nothing on its way has moved 0.5° in this long
+
+
+def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_max: float,
+         record: bool = False, stop_when_stalled: bool = False, finish=None,
+         line_only=None) -> _Run:
+    """One run of the field from ``start`` to ``goal`` for the ``active`` positioners (the
+    others stay where they start); convergence and deadlocks are those of ``counted``; the run
+    ends when every one of ``finish`` (default ``counted``) is at its goal. With the "fold"
+    approach, the positioners of ``line_only`` still take the straight joint-space line."""
+    finish = counted if finish is None else finish
+    spec = focal_plane.spec
+    n = focal_plane.n_positioners
+    dt = field.dt
+    q = np.array(start, dtype=float)
+    target = goal
+    speed = joint_speeds_deg_s(spec)
+    fold_beta = float(np.asarray(focal_plane.home_poses)[0, 1]) if n else 0.0
+    centers = focal_plane.centers
+    d_c = 2 * spec.safety_mm
+    zone_mm, avoidance_mm = field.zone_mm, field.avoidance_mm
+    pairs = focal_plane.neighbours
+    if pairs.size:
+        pairs = pairs[active[pairs[:, 0]] | active[pairs[:, 1]]]
+    i_of, j_of = (pairs[:, 0], pairs[:, 1]) if pairs.size else (np.zeros(0, int),) * 2
+    rank_now = priority.copy()
     _, target_ferrule = forward_kinematics(spec, centers, target[:, 0], target[:, 1])
+    _, start_ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
 
     if pairs.size:  # the field is undefined (infinite repulsion, NaN gradient) inside a collision
-        start = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
-        inside = ~np.isfinite(start) | (start < d_c)
+        gap = clearance(spec, centers[i_of], q[i_of], centers[j_of], q[j_of])
+        inside = ~np.isfinite(gap) | (gap < d_c)
         if inside.any():
             bad = sorted(set(i_of[inside].tolist()) | set(j_of[inside].tolist()))
             raise ValueError(f"positioners {bad} start with their arms closer than "
@@ -154,10 +338,13 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     reach_mm = 2 * float(np.dot([spec.l1_mm + spec.l2_mm + max(spec.w1_mm, spec.w2_mm) / 2,
                                  spec.l2_mm + spec.w2_mm / 2], np.radians(speed * dt)))
     steps = int(np.ceil(t_max / dt - 1e-9))
-    window = max(1, int(round(deadlock_window_s / dt)))
+    window = max(1, int(round(field.deadlock_window_s / dt)))
+    stall_steps = max(1, int(round(_STALL_S / dt)))
+    stall_reference = q.copy()
     speed_history = np.zeros((window, n))
     escape_until = np.full(n, -np.inf)
-    time_to_converge = np.full(n, np.nan)
+    arrival_s = np.full(n, np.nan)
+    left_start_s = np.zeros(n)
     colliding = np.zeros(pairs.shape[0], dtype=bool)
     collision_pairs: list = []
     last_reversal = np.full(n, -10 ** 9)
@@ -169,14 +356,35 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     for step in range(1, steps + 1):
         t = step * dt
         _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
-        at_target = assigned & (np.hypot(*(ferrule - target_ferrule).T) <= tolerance_mm)
-        newly = at_target & np.isnan(time_to_converge)
-        time_to_converge[newly] = t - dt
-        if (at_target | ~assigned).all():
+        at_goal = np.hypot(*(ferrule - target_ferrule).T) <= field.tolerance_mm
+        at_target = counted & at_goal
+        at_start = np.hypot(*(ferrule - start_ferrule).T) <= field.tolerance_mm
+        left_start_s[at_start] = t - dt
+        newly = at_target & np.isnan(arrival_s)
+        arrival_s[newly] = t - dt
+        if (at_goal | ~finish).all():
             step -= 1
             break
+        if stop_when_stalled and step % stall_steps == 0:
+            on_way = counted & ~at_target
+            if (np.abs(q - stall_reference)[on_way].max(initial=0.0) < 0.5):
+                step -= 1
+                break
+            stall_reference = q.copy()
         error = q - target
-        u = np.where(assigned[:, None], -attraction_gain * error, 0.0)
+        if field.approach == "fold":
+            # retract, rotate, extend: alpha turns only with beta folded
+            goal_now = target.copy()
+            turning = np.abs(q[:, 0] - target[:, 0]) > 1.0
+            if line_only is not None:
+                turning &= ~line_only
+            folded = np.abs(q[:, 1] - fold_beta) <= 3.0
+            goal_now[turning, 1] = fold_beta
+            goal_now[turning & ~folded, 0] = q[turning & ~folded, 0]
+            pull = q - goal_now
+        else:
+            pull = error
+        u = np.where(active[:, None], -field.attraction_gain * pull, 0.0)
         if pairs.size:
             # exact clearances (and gradients) only for the pairs that may be inside the zone;
             # the others keep a lower bound (the last exact value minus what a step can close)
@@ -191,24 +399,25 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
                 d[near], grad_i[near], grad_j[near] = segments_clearance(
                     spec, segments[i_of[near]], segments[j_of[near]], gradient=True)
             close = d < d_c + avoidance_mm
-            if priority_layer:
+            if field.priority_layer:
                 yielding = _yielding(n, i_of, j_of, d < d_c + zone_mm, rank_now, at_target,
-                                     escape_until, t, assigned)
+                                     escape_until, t, counted)
                 u[yielding] = 0.0
             if close.any():
                 u += _repulsion(i_of[close], j_of[close], d[close], grad_i[close],
-                                grad_j[close], d_c, avoidance_mm, repulsion_gain, assigned, n)
+                                grad_j[close], d_c, avoidance_mm, field.repulsion_gain,
+                                active, n)
         if not np.isfinite(u).all():
             bad = np.flatnonzero(~np.isfinite(u).all(axis=1)).tolist()
             raise ValueError(f"the field is not finite at t = {t:.2f} s for positioners {bad} "
                              "(coincident arms?); run stopped")
         u = np.clip(u, -speed, speed)
-        u[~assigned] = 0.0
+        u[~active] = 0.0
         proposal = q + u * dt
         proposal[:, 0] = np.clip(proposal[:, 0], *spec.alpha_limits_deg)
         proposal[:, 1] = np.clip(proposal[:, 1], *spec.beta_limits_deg)
         d_new = None
-        if safety_brake and pairs.size:
+        if field.safety_brake and pairs.size:
             proposal, d_new, checked = _brake(spec, centers, q, proposal, i_of, j_of, d_c,
                                               rank_now, d, reach_mm)
         velocity = (proposal - q) / dt
@@ -216,7 +425,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         toward = np.einsum("ij,ij->i", velocity, -error)
         moving = np.abs(velocity).max(axis=1) > 0.02 * speed.min()
         now_approaching = np.where(moving, toward > 0, approaching)
-        reversed_now = approaching & ~now_approaching & assigned & ~at_target
+        reversed_now = approaching & ~now_approaching & counted & ~at_target
         last_reversal[reversed_now] = step
         approaching = now_approaching
         if pairs.size:
@@ -229,11 +438,11 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
             counted_until[fresh] = step
         # deadlock escape: slow for a whole window, away from the target
         speed_history[step % window] = np.abs(velocity).max(axis=1) / speed.max()
-        if priority_layer and step >= window:
-            stuck = assigned & ~at_target & (speed_history.mean(axis=0) < 0.02) \
+        if field.priority_layer and step >= window:
+            stuck = counted & ~at_target & (speed_history.mean(axis=0) < 0.02) \
                 & (escape_until < t)
-            escape_until[stuck] = t + escape_s
-        rank_now = np.where(escape_until >= t, priority_of_target + 1e6, priority_of_target)
+            escape_until[stuck] = t + field.escape_s
+        rank_now = np.where(escape_until >= t, priority + 1e6, priority)
         q = proposal
         if pairs.size:
             if d_new is None:
@@ -250,16 +459,10 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         if record:
             trajectory.append(q.copy())
     _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
-    converged = assigned & (np.hypot(*(ferrule - target_ferrule).T) <= tolerance_mm)
-    time_to_converge[~converged] = np.nan
-    n_assigned = int(np.count_nonzero(assigned))
-    return HybridResult(
-        converged=converged,
-        convergence_rate=float(np.count_nonzero(converged) / n_assigned) if n_assigned else 1.0,
-        time_to_converge=time_to_converge, deadlocks=deadlocks,
-        collisions=len(collision_pairs), collision_pairs=collision_pairs, steps=step,
-        time_s=step * dt, final_poses=q,
-        trajectory=np.array(trajectory) if record else None)
+    at_goal = np.hypot(*(ferrule - target_ferrule).T) <= field.tolerance_mm
+    return _Run(arrived=counted & at_goal, at_goal=at_goal, arrival_s=arrival_s, left_start_s=left_start_s,
+                deadlocks=deadlocks, collision_pairs=collision_pairs, steps=step,
+                time_s=step * dt, final_poses=q, trajectory=trajectory)
 
 
 def _yielding(n, i_of, j_of, in_zone, rank, at_target, escape_until, t, assigned):
