@@ -31,14 +31,17 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
        so this ends).
     2. **Drops.** While pairs collide, the assigned positioner in a colliding pair with the
        lowest target priority gives up its target and stays home (ties: the one in more
-       colliding pairs, then a seeded order). Home poses never collide with each other, so
-       this ends; a dropped positioner is an obstacle at home like any free one. Last, every
+       colliding pairs, then a seeded order). Each drop lowers the number of assigned
+       positioners, so this ends; a dropped positioner is an obstacle at home like any free
+       one. Last, every
        dropped target whose pose (either parity) no longer collides with anything is given
        back, highest priority first: no single dropped target can be restored.
 
     Returns a new :class:`Assignment` (same ``method``; ``options`` gain
-    ``final_collisions="resolved"`` and the counts ``flipped`` and ``dropped``) whose final
-    poses collide nowhere (:func:`~assignment.metrics.final_pose_collisions` is empty).
+    ``final_collisions="resolved"`` and the counts ``flipped`` and ``dropped``) in which no
+    assigned positioner's final pose collides with a neighbour's
+    (:func:`~assignment.metrics.final_pose_collisions` is empty on a regular grid, whose home
+    poses never touch; two home poses of an irregular, denser layout may, and stay).
 
     Examples
     --------
@@ -72,8 +75,10 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
         return pair_index[offsets[p]:offsets[p + 1]]
 
     def colliding(index: np.ndarray, pose_table: np.ndarray) -> np.ndarray:
+        """Colliding pairs with an assigned positioner (two home poses are left alone)."""
         i, j = pairs[index, 0], pairs[index, 1]
-        return clearance(spec, centers[i], pose_table[i], centers[j], pose_table[j]) < d_c
+        hits = clearance(spec, centers[i], pose_table[i], centers[j], pose_table[j]) < d_c
+        return hits & ((target_of[i] >= 0) | (target_of[j] >= 0))
 
     hit = colliding(np.arange(len(pairs)), poses) if len(pairs) else np.zeros(0, bool)
     flipped = 0
@@ -118,6 +123,7 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
         lost = np.flatnonzero((original >= 0) & (target_of < 0))
         for p in lost[np.lexsort((tie[lost], -priority[lost]))].tolist():
             mine = pairs_of(p)
+            target_of[p] = original[p]       # assigned while its pairs are tested
             for sign in (original_parity[p], -original_parity[p]):
                 pose = target_poses(focal_plane, targets, [p], [original[p]], [sign])[0]
                 if np.isnan(pose).any():
@@ -125,9 +131,11 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
                 trial = poses.copy()
                 trial[p] = pose
                 if not colliding(mine, trial).any():
-                    target_of[p], parity[p], poses[p] = original[p], sign, pose
+                    parity[p], poses[p] = sign, pose
                     dropped -= 1
                     break
+            else:
+                target_of[p] = -1
     keep = np.flatnonzero(target_of >= 0)
     options = dict(assignment.options, final_collisions="resolved", flipped=flipped,
                    dropped=dropped)

@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assignment import Assignment, assign
+from assignment import Assignment, assign, resolve_final_collisions
 from models import FocalPlane, Targets, hex_focal_plane, joint_speeds_deg_s, random_targets
+from models.geometry import clearance, forward_kinematics
 from models.hybrid import simulate
 
 PAIR = FocalPlane([[0.0, 0.0], [25.0, 0.0]])
@@ -85,3 +86,78 @@ def test_coincident_arms_stop_the_run_naming_the_positioners():
     a = Assignment.from_pairs(plane, Targets([[0.0, 20.0], [0.0, -20.0]]), [(0, 0), (1, 1)])
     with pytest.raises(ValueError, match=r"positioners \[0, 1\]"):
         simulate(plane, a, t_max=1.0, safety_brake=False)
+
+
+def _replay_is_a_valid_plan(plane, a, result, dt):
+    """A recorded forward trajectory: starts exactly home, obeys the joint speeds, never
+    brings neighbours closer than the collision distance, and ends with the converged
+    positioners on their targets and the others home."""
+    trajectory = result.trajectory
+    home = np.asarray(plane.home_poses)
+    assert np.array_equal(trajectory[0], home)
+    steps = np.abs(np.diff(trajectory, axis=0)).max(axis=(0, 1)) if len(trajectory) > 1 \
+        else np.zeros(2)
+    assert (steps <= joint_speeds_deg_s(plane.spec) * dt + 1e-6).all()
+    pairs = plane.neighbours
+    if pairs.size:
+        i, j = pairs[:, 0], pairs[:, 1]
+        frames = trajectory.shape[0]
+        gap = clearance(plane.spec, np.tile(plane.centers[i], (frames, 1, 1)),
+                        trajectory[:, i], np.tile(plane.centers[j], (frames, 1, 1)),
+                        trajectory[:, j])
+        assert gap.min() >= 2 * plane.spec.safety_mm
+    final = trajectory[-1]
+    assert np.allclose(final[result.converged], a.poses[result.converged])
+    assert np.allclose(final[~result.converged], home[~result.converged], atol=1e-3)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(2, 7), st.integers(0, 10 ** 6), st.sampled_from(["oas", "random"]))
+def test_a_reverse_plan_replays_without_collision_and_converges_whom_it_keeps(n, seed,
+                                                                           method):
+    plane = hex_focal_plane(n)
+    field = random_targets(plane, n, seed=seed)
+    a = resolve_final_collisions(plane, field, assign(plane, field, method, seed=seed))
+    result = simulate(plane, a, t_max=6.0, seed=seed, direction="reverse", record=True)
+    assert result.collisions == 0 and 0.0 <= result.convergence_rate <= 1.0
+    assert (result.converged | result.dropped == a.assigned).all()
+    assert not (result.converged & result.dropped).any()
+    _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
+    # the forward arrival times are when the replay reaches each target
+    _, ferrule = forward_kinematics(plane.spec, plane.centers, result.trajectory[..., 0],
+                                    result.trajectory[..., 1])
+    _, goal = forward_kinematics(plane.spec, plane.centers, a.poses[:, 0], a.poses[:, 1])
+    for p in np.flatnonzero(result.converged).tolist():
+        there = np.hypot(*(ferrule[:, p] - goal[p]).T) <= 0.1
+        arrival = int(round(result.time_to_converge[p] / plane.spec.dt_s))
+        assert there[arrival] and not there[:arrival].any() and there[-1]
+
+
+def test_reverse_planning_converges_a_crossing_pair_that_forward_cannot_order():
+    a = Assignment.from_pairs(PAIR, Targets([[10.0, -4.0], [10.0, 8.0]]), [(0, 0), (1, 1)])
+    result = simulate(PAIR, a, t_max=10.0, seed=0, direction="reverse", record=True)
+    assert result.converged.all() and result.collisions == 0 and result.rounds == 1
+    _replay_is_a_valid_plan(PAIR, a, result, PAIR.spec.dt_s)
+
+
+def test_free_positioners_that_yield_move_aside_and_are_never_converged():
+    plane = hex_focal_plane(7)
+    field = random_targets(plane, 7, seed=4)
+    a = assign(plane, field, "oas", seed=4)
+    moving = simulate(plane, a, t_max=4.0, seed=4, record=True)
+    fixed = simulate(plane, a, t_max=4.0, seed=4, free_positioners="fixed", record=True)
+    free = ~a.assigned
+    home = np.asarray(plane.home_poses)
+    assert (fixed.trajectory[:, free] == home[free]).all()
+    assert not moving.converged[free].any() and moving.collisions == 0
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(direction="sideways"), "direction must be one of"),
+    (dict(approach="spiral"), "approach must be one of"),
+    (dict(free_positioners="float"), "free_positioners must be one of"),
+])
+def test_unknown_options_are_value_errors(kwargs, message):
+    a = Assignment.from_pairs(PAIR, Targets([[0.0, 20.0]]), [(0, 0)])
+    with pytest.raises(ValueError, match=message):
+        simulate(PAIR, a, **kwargs)

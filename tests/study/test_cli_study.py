@@ -83,7 +83,8 @@ def test_states_engines_give_the_same_supervisors(tmp_path):
 def test_hybrid_writes_convergence_and_deadlock_plots(tmp_path):
     out = tmp_path / "hybrid"
     process = fibersct("hybrid", "--populations", 7, "--scenarios", 1, "--assigners", "oas",
-                       "random", "--t-max", 1.5, "--jobs", 1, "--out", out, "--format", "csv")
+                       "random", "--t-max", 1.5, "--jobs", 1, "--out", out, "--format", "csv",
+                       "--direction", "reverse", "--final-collisions", "resolve")
     rows = list(csv.DictReader(process.stdout.splitlines()))
     records = read_results(out)
     assert len(rows) == 2 and len(records) == 2
@@ -92,6 +93,9 @@ def test_hybrid_writes_convergence_and_deadlock_plots(tmp_path):
         assert float(row["convergence_rate_median"]) == pytest.approx(
             record["convergence_rate"])
         assert 0.0 <= record["convergence_rate"] <= 1.0 and record["collisions"] == 0
+        assert float(row["convergence_of_assigned_median"]) == pytest.approx(
+            record["convergence_of_assigned"])
+    assert json.loads((out / "config.json").read_text())["direction"] == "reverse"
     for name in ("convergence.png", "deadlocks.png", "summary.csv", "summary.md"):
         assert (out / name).stat().st_size > 0
 
@@ -146,6 +150,8 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
     (["hybrid", "--scenarios", "-2"], "must be at least 1"),
     (["states", "--resolution", "abc"], "not a number"),
     (["states", "--engine", "bdd"], "invalid choice: 'bdd'"),
+    (["hybrid", "--direction", "up"], "invalid choice: 'up'"),
+    (["hybrid", "--final-collisions", "ignore"], "invalid choice: 'ignore'"),
     (["synth", "no/such/plant.gen", "no/such/spec.gen"], "no/such/plant.gen"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, message, tmp_path):

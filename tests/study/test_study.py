@@ -13,7 +13,7 @@ from fibersct.metrics import METRICS, summarize
 from fibersct.report import format_summary, write_summary
 from fibersct.results import ResultsDirectory, StudyError
 from fibersct.runner import run_tasks
-from assignment import assign
+from assignment import assign, resolve_final_collisions
 from fibersct.scenarios import (
     TIMING_FIELDS, HybridStudy, StatesStudy, Task, scenario_field, task_seed,
 )
@@ -57,6 +57,23 @@ def test_hybrid_record_is_consistent():
     assert record["collisions"] == 0 and record["simulated_s"] <= 2.0 + 1e-9
 
 
+def test_resolved_reverse_hybrid_record_is_consistent():
+    study = HybridStudy(populations=(19,), scenarios=1, assigners=("oas",), t_max_s=6.0,
+                        direction="reverse", final_collisions="resolve")
+    record = study.run(Task(19, 0, "oas"))
+    plane, targets, assigned = study._assignment(Task(19, 0, "oas"))
+    resolved = resolve_final_collisions(plane, targets, assigned,
+                                        seed=task_seed(study.seed, 19, 0, 2))
+    assert record["assigned"] == assigned.n_assigned
+    assert record["coordinated"] == record["clear_finals"] == resolved.n_assigned
+    assert record["converged"] + record["given_up"] == record["coordinated"]
+    assert record["convergence_of_assigned"] == pytest.approx(
+        record["converged"] / record["assigned"])
+    assert record["convergence_rate"] == pytest.approx(
+        record["converged"] / record["coordinated"])
+    assert record["collisions"] == 0
+
+
 def test_pool_and_serial_runs_give_the_same_records():
     study = StatesStudy(populations=(2, 3), scenarios=2, assigners=("oas", "drainage"))
     serial, pooled = [], []
@@ -79,6 +96,14 @@ def test_pool_and_serial_runs_give_the_same_records():
 def test_bad_study_configuration_is_named(options, message):
     with pytest.raises(ValueError, match=message):
         StatesStudy(**options)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(direction="sideways"), "sideways"), (dict(final_collisions="ignore"), "ignore"),
+    (dict(t_max_s=0.0), "t_max")])
+def test_bad_hybrid_configuration_is_named(options, message):
+    with pytest.raises(ValueError, match=message):
+        HybridStudy(**options)
 
 
 def test_results_directory_resumes_and_drops_a_cut_line(tmp_path):
