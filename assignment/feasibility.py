@@ -16,11 +16,17 @@ from models.focal_plane import FocalPlane
 from models.geometry import clearance, reachable
 from models.targets import Targets
 
-__all__ = ["resolve_final_collisions"]
+__all__ = ["PARITIES", "resolve_final_collisions"]
+
+
+PARITIES = ("home_side", "any")
+"""Which elbow signs a flip may take: only poses on the home pose's side of beta = 0
+(``home_side``), or both (``any``)."""
 
 
 def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
-                             assignment: Assignment, *, seed=None) -> Assignment:
+                             assignment: Assignment, *, seed=None,
+                             parities: str = "home_side") -> Assignment:
     """The assignment with every final-pose collision removed.
 
     Two steps, both deterministic for a given ``seed``:
@@ -28,7 +34,11 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
     1. **Parity flips.** A positioner in a colliding pair whose target is reachable with
        both elbow signs takes the other parity when that strictly lowers the number of
        colliding pairs it is in; rounds repeat until no flip helps (each flip lowers the total,
-       so this ends).
+       so this ends). With ``parities="home_side"`` (the default) a flip may only land on
+       the side of beta = 0 where the folded home pose is (beta < 0 for ``PAPER``): the beta
+       joint cannot wrap, so a pose on the other side is reached only by turning the beta arm
+       through full extension, and in docs/hybrid.md such poses almost never get coordinated.
+       ``parities="any"`` allows both sides.
     2. **Drops.** While pairs collide, the assigned positioner in a colliding pair with the
        lowest target priority gives up its target and stays home (ties: the one in more
        colliding pairs, then a seeded order). Each drop lowers the number of assigned
@@ -57,6 +67,8 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
     if assignment.target_of.shape != (n,):
         raise ValueError(f"the assignment has {assignment.target_of.size} positioners, the "
                          f"focal plane {n}: an assignment of another focal plane")
+    if parities not in PARITIES:
+        raise ValueError(f"parities must be one of {list(PARITIES)}, got {parities!r}")
     d_c = 2 * spec.safety_mm
     original = np.array(assignment.target_of)
     original_parity = np.array(assignment.parity, dtype=np.int64)
@@ -64,6 +76,11 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
     parity = original_parity.copy()
     poses = np.array(assignment.poses, dtype=float)
     home = np.asarray(focal_plane.home_poses, dtype=float)
+    home_side = np.sign(home[:, 1]) if n else np.zeros(0)
+
+    def allowed(p: int, pose: np.ndarray) -> bool:
+        """Whether a flip may put positioner ``p`` in ``pose``."""
+        return parities == "any" or np.sign(pose[1]) in (0.0, home_side[p])
     pairs = focal_plane.neighbours.reshape(-1, 2)
     # each positioner's pairs, for local re-evaluation
     owner = np.concatenate([pairs[:, 0], pairs[:, 1]])
@@ -96,6 +113,8 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
             if now == 0:
                 continue
             other = target_poses(focal_plane, targets, [p], [target_of[p]], [-parity[p]])[0]
+            if not allowed(p, other):
+                continue
             trial = poses.copy()
             trial[p] = other
             after = colliding(mine, trial)
@@ -119,23 +138,29 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
             hit[mine] = colliding(mine, poses)
             dropped += 1
         # a later drop may have freed room: give back, by priority, every dropped target whose
-        # pose (either parity) now collides with nothing
-        lost = np.flatnonzero((original >= 0) & (target_of < 0))
-        for p in lost[np.lexsort((tie[lost], -priority[lost]))].tolist():
-            mine = pairs_of(p)
-            target_of[p] = original[p]       # assigned while its pairs are tested
-            for sign in (original_parity[p], -original_parity[p]):
-                pose = target_poses(focal_plane, targets, [p], [original[p]], [sign])[0]
-                if np.isnan(pose).any():
-                    continue
-                trial = poses.copy()
-                trial[p] = pose
-                if not colliding(mine, trial).any():
-                    parity[p], poses[p] = sign, pose
-                    dropped -= 1
-                    break
-            else:
-                target_of[p] = -1
+        # pose now collides with nothing; a target given back leaves its home pose, which may
+        # free a neighbour, so passes repeat until none gives anything back
+        restored = True
+        while restored:
+            restored = False
+            lost = np.flatnonzero((original >= 0) & (target_of < 0))
+            for p in lost[np.lexsort((tie[lost], -priority[lost]))].tolist():
+                mine = pairs_of(p)
+                target_of[p] = original[p]       # assigned while its pairs are tested
+                for sign in (original_parity[p], -original_parity[p]):
+                    pose = target_poses(focal_plane, targets, [p], [original[p]], [sign])[0]
+                    if np.isnan(pose).any() or (sign != original_parity[p]
+                                                and not allowed(p, pose)):
+                        continue
+                    trial = poses.copy()
+                    trial[p] = pose
+                    if not colliding(mine, trial).any():
+                        parity[p], poses[p] = sign, pose
+                        dropped -= 1
+                        restored = True
+                        break
+                else:
+                    target_of[p] = -1
     keep = np.flatnonzero(target_of >= 0)
     options = dict(assignment.options, final_collisions="resolved", flipped=flipped,
                    dropped=dropped)

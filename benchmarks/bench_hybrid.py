@@ -2,17 +2,24 @@
 
 For each plane size and assigner: one field of as many targets as positioners (seeded,
 priorities 1..5), the assignment, and ``models.hybrid.simulate`` for ``--seconds`` simulated
-seconds at the spec's 10 ms step with the priority layer on (priorities from the targets).
-The row reports wall time, positioner-steps per second, convergence rate over the assigned
-positioners, deadlocks, collisions, and — because a positioner whose final pose collides
-with a neighbour's can never arrive — the convergence rate over the assigned positioners whose
-final pose is clear. ``--plot`` writes the fraction converged over time per assigner and size.
+seconds at the spec's 10 ms step with the priority layer on (priorities from the targets), in
+three modes (``direction:final-collisions``):
+
+- ``forward:keep`` — the paper's protocol: the assignment as it is, driven from home;
+- ``forward:resolve`` — the same after ``resolve_final_collisions`` (no final pose collides);
+- ``reverse:resolve`` — the resolved assignment, planned from the targets to home and played
+  backwards (``direction="reverse"``).
+
+A row reports the assigner's and the coordinated positioner counts, wall time (all rounds of a
+reverse plan), positioner-steps per second (of the plan that is kept), convergence over the
+coordinated positioners and over the assigned ones, deadlocks, collisions and rounds.
+``--plot`` draws the fraction of OAS's coordinated positioners converged over time.
 
 There is no external peer for this benchmark: the published MOONS code is a MATLAB/Python
 prototype that is not on the package index; its reported numbers are quoted in docs/hybrid.md.
 
-Run: ``python benchmarks/bench_hybrid.py`` (7, 37, 116, 487 positioners, 30 s; a few minutes)
-or ``--quick``.
+Run: ``python benchmarks/bench_hybrid.py`` (7, 37, 116, 487 positioners, 30 s; about ten
+minutes), ``--sizes 1000`` for the largest plane, or ``--quick``.
 """
 
 from __future__ import annotations
@@ -28,13 +35,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from assignment import assign, final_pose_collisions  # noqa: E402
+from assignment import assign, resolve_final_collisions  # noqa: E402
 from models import hex_focal_plane, random_targets  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 
-HEADER = ("| positioners | assigner | assigned | wall s | positioner-steps / s | convergence "
-          "| convergence (clear finals) | deadlocks | collisions |\n"
-          "|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+HEADER = ("| positioners | assigner | mode | assigned | coordinated | wall s "
+          "| positioner-steps / s | convergence | of assigned | deadlocks | collisions "
+          "| rounds |\n"
+          "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+
+MODES = ("forward:keep", "forward:resolve", "reverse:resolve")
+"""direction:final-collision handling, as ``fibersct hybrid --direction/--final-collisions``."""
 
 
 def main(argv=None) -> int:
@@ -42,6 +53,8 @@ def main(argv=None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=None,
                         help="numbers of positioners (default 7 37 116 487)")
     parser.add_argument("--assigners", nargs="+", default=["oas", "random"])
+    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES,
+                        help="direction:final-collisions (default all three)")
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--plot", type=Path, help="write convergence over time to this PNG")
@@ -59,39 +72,43 @@ def main(argv=None) -> int:
         plane = hex_focal_plane(n)
         field = random_targets(plane, n, seed=args.seed)
         for method in args.assigners:
-            a = assign(plane, field, method, seed=args.seed)
-            priorities = np.where(a.assigned, field.priority[np.maximum(a.target_of, 0)], 0)
-            started = time.perf_counter()
-            result = simulate(plane, a, t_max=args.seconds, priorities=priorities,
-                              seed=args.seed)
-            wall = time.perf_counter() - started
-            blocked = np.zeros(n, dtype=bool)
-            hits = final_pose_collisions(plane, a)
-            blocked[hits.ravel()] = True
-            clear = a.assigned & ~blocked
-            rate_clear = (np.count_nonzero(result.converged & clear) / np.count_nonzero(clear)
-                          if clear.any() else float("nan"))
-            steps = result.steps * int(np.count_nonzero(a.assigned))
-            print(f"| {n} | {method} | {a.n_assigned} | {wall:.2f} | {steps / wall:,.0f} | "
-                  f"{result.convergence_rate:.3f} | {rate_clear:.3f} | {result.deadlocks} | "
-                  f"{result.collisions} |", flush=True)
-            curves[(n, method)] = (np.sort(result.time_to_converge[result.converged]),
-                                   a.n_assigned, result.time_s)
+            assigned = assign(plane, field, method, seed=args.seed)
+            resolved = resolve_final_collisions(plane, field, assigned, seed=args.seed)
+            for mode in args.modes:
+                direction, handling = mode.split(":")
+                a = resolved if handling == "resolve" else assigned
+                priorities = np.where(a.assigned, field.priority[np.maximum(a.target_of, 0)],
+                                      0)
+                started = time.perf_counter()
+                result = simulate(plane, a, t_max=args.seconds, priorities=priorities,
+                                  seed=args.seed, direction=direction)
+                wall = time.perf_counter() - started
+                converged = int(np.count_nonzero(result.converged))
+                of_assigned = converged / assigned.n_assigned if assigned.n_assigned else 1.0
+                steps = result.steps * int(np.count_nonzero(a.assigned))
+                print(f"| {n} | {method} | {mode} | {assigned.n_assigned} | {a.n_assigned} | "
+                      f"{wall:.2f} | {steps / wall:,.0f} | {result.convergence_rate:.3f} | "
+                      f"{of_assigned:.3f} | {result.deadlocks} | {result.collisions} | "
+                      f"{result.rounds} |", flush=True)
+                curves[(n, method, mode)] = (np.sort(result.time_to_converge[result.converged]),
+                                             a.n_assigned, result.time_s)
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(6, 4))
-        for (n, method), (times, assigned, end) in curves.items():
+        styles = {"forward:keep": ":", "forward:resolve": "--", "reverse:resolve": "-"}
+        for (n, method, mode), (times, assigned, end) in curves.items():
             if assigned == 0:
                 continue
             t = np.concatenate([[0.0], times, [end]])
             fraction = np.concatenate([[0.0], np.arange(1, times.size + 1) / assigned,
                                        [times.size / assigned]])
-            ax.step(t, fraction, where="post", label=f"{method}, {n}",
-                    ls="-" if method == "oas" else "--")
+            if method != "oas":
+                continue
+            ax.step(t, fraction, where="post", label=f"{n}, {mode}", ls=styles[mode])
         ax.set_xlabel("simulated time (s)")
-        ax.set_ylabel("fraction of assigned positioners converged")
+        ax.set_ylabel("fraction converged (OAS, of coordinated)")
         ax.legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(args.plot, dpi=130)
