@@ -11,6 +11,10 @@ the step, any move that would bring two arms closer than the collision distance,
 collision can happen while it is on (it can be switched off to show the collision counter).
 All positioners are advanced together, with array operations over all neighbour pairs.
 
+``direction="reverse"`` plans backwards: the same field drives every positioner from its
+target to home (retract, rotate, extend), in rounds that retry and then give up positioners
+that do not get home, and the last round played backwards is the coordination.
+
 Formulas (``d`` the capsule clearance of a pair in mm, ``d_c = 2·safety_mm`` the collision
 distance, ``D`` the avoidance distance, ``e = q − q_target`` in degrees):
 
@@ -105,7 +109,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         its target to home, and the run played backwards is the coordination (see
         docs/hybrid.md). A positioner that does not get home is retried once with the top
         priority, then given up (it stays home and counts as not converged) and the plan is
-        made again without it; free positioners stay fixed at home.
+        made again without it. Free positioners may be pushed aside but must be home again
+        when a round ends; one that is not stays fixed in the rounds after.
     approach : {"line", "fold"}, optional
         The attraction's path: ``"line"`` the straight joint-space line to the target (the
         navigation function of Makarem et al.); ``"fold"`` rotate alpha with the beta arm
