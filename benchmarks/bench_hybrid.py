@@ -41,8 +41,8 @@ from models.hybrid import simulate  # noqa: E402
 
 HEADER = ("| positioners | assigner | mode | assigned | coordinated | wall s "
           "| positioner-steps / s | convergence | of assigned | deadlocks | collisions "
-          "| rounds |\n"
-          "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| rounds | plan s |\n"
+          "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 
 MODES = ("forward:keep", "forward:resolve", "reverse:resolve")
 """direction:final-collision handling, as ``fibersct hybrid --direction/--final-collisions``."""
@@ -89,27 +89,27 @@ def main(argv=None) -> int:
                 print(f"| {n} | {method} | {mode} | {assigned.n_assigned} | {a.n_assigned} | "
                       f"{wall:.2f} | {steps / wall:,.0f} | {result.convergence_rate:.3f} | "
                       f"{of_assigned:.3f} | {result.deadlocks} | {result.collisions} | "
-                      f"{result.rounds} |", flush=True)
+                      f"{result.rounds} | {result.time_s:.2f} |", flush=True)
                 curves[(n, method, mode)] = (np.sort(result.time_to_converge[result.converged]),
                                              a.n_assigned, result.time_s)
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6, 4))
-        styles = {"forward:keep": ":", "forward:resolve": "--", "reverse:resolve": "-"}
-        for (n, method, mode), (times, assigned, end) in curves.items():
-            if assigned == 0:
-                continue
-            t = np.concatenate([[0.0], times, [end]])
-            fraction = np.concatenate([[0.0], np.arange(1, times.size + 1) / assigned,
-                                       [times.size / assigned]])
-            if method != "oas":
-                continue
-            ax.step(t, fraction, where="post", label=f"{n}, {mode}", ls=styles[mode])
-        ax.set_xlabel("simulated time (s)")
-        ax.set_ylabel("fraction converged (OAS, of coordinated)")
-        ax.legend(fontsize=7)
+        fig, axes = plt.subplots(1, len(args.modes), figsize=(4 * len(args.modes), 3.6),
+                                 sharey=True, squeeze=False)
+        for ax, mode in zip(axes[0], args.modes):
+            for (n, method, kind), (times, assigned, end) in curves.items():
+                if kind != mode or method != "oas" or assigned == 0:
+                    continue
+                t = np.concatenate([[0.0], times, [end]])
+                fraction = np.concatenate([[0.0], np.arange(1, times.size + 1) / assigned,
+                                           [times.size / assigned]])
+                ax.step(t, fraction, where="post", label=f"{n} positioners")
+            ax.set_title(mode, fontsize=9)
+            ax.set_xlabel("simulated time (s)")
+            ax.legend(fontsize=7)
+        axes[0][0].set_ylabel("OAS: fraction of coordinated converged")
         fig.tight_layout()
         fig.savefig(args.plot, dpi=130)
         print(f"wrote {args.plot}")
