@@ -225,7 +225,10 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
     boost = np.zeros_like(rank)
     promoted = np.zeros_like(assigned)
     pinned = np.zeros_like(assigned)     # free positioners that must not move
-    back = replace(field, tolerance_mm=_REVERSE_TOLERANCE_MM)
+    # home is reached within a micrometre; "still at the target" keeps the run's tolerance,
+    # the forward convergence criterion
+    back = replace(field, tolerance_mm=_REVERSE_TOLERANCE_MM,
+                   start_tolerance_mm=field.tolerance_mm)
     rounds = 0
     while True:
         rounds += 1
@@ -286,6 +289,7 @@ class _Field:
     deadlock_window_s: float
     escape_s: float
     approach: str
+    start_tolerance_mm: float | None = None   # "still at the start" (default tolerance_mm)
 
 
 @dataclass
@@ -302,7 +306,7 @@ class _Run:
     trajectory: list | None
 
 
-_STALL_S = 5.0  # a reverse round ends when nothing on its way has moved 0.5° in this long
+_STALL_S = 5.0  # a reverse round ends when nothing on its way got 0.5° closer in this long
 
 
 def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_max: float,
@@ -345,11 +349,14 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
     steps = int(np.ceil(t_max / dt - 1e-9))
     window = max(1, int(round(field.deadlock_window_s / dt)))
     stall_steps = max(1, int(round(_STALL_S / dt)))
-    stall_reference = q.copy()
+    closest = np.abs(q - target).max(axis=1)     # each positioner's best approach so far
+    closest_before = closest.copy()
     speed_history = np.zeros((window, n))
     escape_until = np.full(n, -np.inf)
     arrival_s = np.full(n, np.nan)
     left_start_s = np.zeros(n)
+    start_tolerance_mm = (field.tolerance_mm if field.start_tolerance_mm is None
+                          else field.start_tolerance_mm)
     colliding = np.zeros(pairs.shape[0], dtype=bool)
     collision_pairs: list = []
     last_reversal = np.full(n, -10 ** 9)
@@ -363,19 +370,21 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
         _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
         at_goal = np.hypot(*(ferrule - target_ferrule).T) <= field.tolerance_mm
         at_target = counted & at_goal
-        at_start = np.hypot(*(ferrule - start_ferrule).T) <= field.tolerance_mm
+        at_start = np.hypot(*(ferrule - start_ferrule).T) <= start_tolerance_mm
         left_start_s[at_start] = t - dt
         newly = at_target & np.isnan(arrival_s)
         arrival_s[newly] = t - dt
         if (at_goal | ~finish).all():
             step -= 1
             break
-        if stop_when_stalled and step % stall_steps == 0:
-            on_way = counted & ~at_target
-            if (np.abs(q - stall_reference)[on_way].max(initial=0.0) < 0.5):
-                step -= 1
-                break
-            stall_reference = q.copy()
+        if stop_when_stalled:
+            closest = np.minimum(closest, np.abs(q - target).max(axis=1))
+            if step % stall_steps == 0:
+                on_way = finish & ~at_goal
+                if ((closest_before - closest)[on_way].max(initial=0.0) < 0.5):
+                    step -= 1
+                    break
+                closest_before = closest.copy()
         error = q - target
         if field.approach == "fold":
             # retract, rotate, extend: alpha turns only with beta folded

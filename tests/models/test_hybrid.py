@@ -111,7 +111,7 @@ def _replay_is_a_valid_plan(plane, a, result, dt):
     assert np.allclose(final[~result.converged], home[~result.converged], atol=1e-3)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(st.integers(2, 7), st.integers(0, 10 ** 6), st.sampled_from(["oas", "random"]))
 def test_a_reverse_plan_replays_without_collision_and_converges_whom_it_keeps(n, seed,
                                                                            method):
