@@ -184,6 +184,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         dropped = np.zeros(n, dtype=bool)
         rounds = 1
         trajectory = np.array(run.trajectory) if record else None
+        final_poses = run.final_poses
     else:
         run, keep, rounds = _reverse_rounds(focal_plane, home, target, assigned, rank, field,
                                             t_max, record)
@@ -191,6 +192,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         # forward arrival = the plan's length minus the last time it stood at its target
         time_to_converge = np.where(converged, run.time_s - run.left_start_s, np.nan)
         dropped = assigned & ~keep
+        final_poses = np.where(converged[:, None], target, home)
         trajectory = None
         if record:
             trajectory = np.array(run.trajectory[::-1])
@@ -201,10 +203,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         convergence_rate=float(np.count_nonzero(converged) / n_assigned) if n_assigned else 1.0,
         time_to_converge=time_to_converge, deadlocks=run.deadlocks,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
-        steps=run.steps, time_s=run.time_s,
-        final_poses=target * converged[:, None] + home * ~converged[:, None]
-        if direction == "reverse" else run.final_poses,
-        trajectory=trajectory, dropped=dropped, rounds=rounds)
+        steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory, dropped=dropped, rounds=rounds)
 
 
 _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan starts exactly there
