@@ -13,7 +13,7 @@ import numpy as np
 from assignment.ordering import tie_ranks
 from assignment.result import Assignment, target_poses
 from models.focal_plane import FocalPlane
-from models.geometry import clearance, reachable
+from models.geometry import collides, reachable
 from models.targets import Targets
 
 __all__ = ["PARITIES", "resolve_final_collisions"]
@@ -69,7 +69,6 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
                          f"focal plane {n}: an assignment of another focal plane")
     if parities not in PARITIES:
         raise ValueError(f"parities must be one of {list(PARITIES)}, got {parities!r}")
-    d_c = 2 * spec.safety_mm
     original = np.array(assignment.target_of)
     original_parity = np.array(assignment.parity, dtype=np.int64)
     target_of = original.copy()
@@ -94,7 +93,7 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
     def colliding(index: np.ndarray, pose_table: np.ndarray) -> np.ndarray:
         """Colliding pairs with an assigned positioner (two home poses are left alone)."""
         i, j = pairs[index, 0], pairs[index, 1]
-        hits = clearance(spec, centers[i], pose_table[i], centers[j], pose_table[j]) < d_c
+        hits = collides(spec, centers[i], pose_table[i], centers[j], pose_table[j])
         return hits & ((target_of[i] >= 0) | (target_of[j] >= 0))
 
     hit = colliding(np.arange(len(pairs)), poses) if len(pairs) else np.zeros(0, bool)

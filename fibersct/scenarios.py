@@ -28,8 +28,8 @@ FINAL_COLLISIONS = ("keep", "resolve")
 are (``keep``, the paper's protocol), or repair the assignment first
 (:func:`~assignment.feasibility.resolve_final_collisions`)."""
 
-__all__ = ["DEFAULT_ASSIGNERS", "FINAL_COLLISIONS", "HybridStudy", "StatesStudy", "TIMING_FIELDS", "Task",
-           "scenario_field", "task_seed"]
+__all__ = ["DEFAULT_ASSIGNERS", "FINAL_COLLISIONS", "HybridStudy", "StatesStudy",
+           "TIMING_FIELDS", "Task", "scenario_field", "task_seed"]
 
 DEFAULT_ASSIGNERS = ("oas", "random", "drainage", "target_based")
 TIMING_FIELDS = frozenset({"synthesis_seconds", "seconds"})

@@ -34,7 +34,8 @@ import numpy as np
 
 from models.focal_plane import FocalPlane
 from models.geometry import (
-    arm_segments, clearance, forward_kinematics, joint_speeds_deg_s, segments_clearance,
+    arm_segments, clearance, collides, forward_kinematics, joint_speeds_deg_s,
+    segments_clearance,
 )
 
 __all__ = ["APPROACHES", "DIRECTIONS", "HybridResult", "simulate"]
@@ -203,7 +204,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         convergence_rate=float(np.count_nonzero(converged) / n_assigned) if n_assigned else 1.0,
         time_to_converge=time_to_converge, deadlocks=run.deadlocks,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
-        steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory, dropped=dropped, rounds=rounds)
+        steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory,
+        dropped=dropped, rounds=rounds)
 
 
 _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan starts exactly there
@@ -219,8 +221,8 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
     # precedence: a target pose that overlaps a neighbour's home must be left first
     blocks = np.zeros(len(pairs), dtype=bool), np.zeros(len(pairs), dtype=bool)
     if pairs.size:
-        blocks = (clearance(spec, centers[i], target[i], centers[j], home[j]) < 2 * spec.safety_mm,
-                  clearance(spec, centers[j], target[j], centers[i], home[i]) < 2 * spec.safety_mm)
+        blocks = (collides(spec, centers[i], target[i], centers[j], home[j]),
+                  collides(spec, centers[j], target[j], centers[i], home[i]))
     boost = np.zeros_like(rank)
     promoted = np.zeros_like(assigned)
     pinned = np.zeros_like(assigned)     # free positioners that must not move
@@ -263,7 +265,7 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
         # with that home pose must go too (its plan would start in collision)
         while give_up.any() and pairs.size:
             poses = np.where(keep[:, None], target, home)
-            hit = clearance(spec, centers[i], poses[i], centers[j], poses[j]) < 2 * spec.safety_mm
+            hit = collides(spec, centers[i], poses[i], centers[j], poses[j])
             worse = np.zeros_like(keep)
             worse[i[hit & keep[i]]] = True
             worse[j[hit & keep[j]]] = True
@@ -473,7 +475,8 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
             trajectory.append(q.copy())
     _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
     at_goal = np.hypot(*(ferrule - target_ferrule).T) <= field.tolerance_mm
-    return _Run(arrived=counted & at_goal, at_goal=at_goal, arrival_s=arrival_s, left_start_s=left_start_s,
+    return _Run(arrived=counted & at_goal, at_goal=at_goal, arrival_s=arrival_s,
+                left_start_s=left_start_s,
                 deadlocks=deadlocks, collision_pairs=collision_pairs, steps=step,
                 time_s=step * dt, final_poses=q, trajectory=trajectory)
 
