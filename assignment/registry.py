@@ -8,6 +8,7 @@ from assignment.drainage import drainage
 from assignment.flow import flow
 from assignment.matching import matching
 from assignment.oas import oas
+from assignment.optimal import optimal
 from assignment.random_assignment import random_assignment
 from assignment.result import Assignment
 from assignment.target_based import target_based
@@ -23,6 +24,7 @@ ASSIGNERS: dict[str, Callable[..., Assignment]] = {
     "target_based": target_based,
     "flow": flow,
     "matching": matching,
+    "optimal": optimal,
 }
 """Method name → assigner. Each takes ``(focal_plane, targets, *, seed, reachability,
 **options)`` and returns an :class:`~assignment.result.Assignment`."""
@@ -38,11 +40,12 @@ def assign(focal_plane: FocalPlane, targets: Targets, method: str = "oas", *, se
     targets : Targets
     method : str
         One of ``ASSIGNERS``: ``oas``, ``random``, ``drainage``, ``target_based``, ``flow``,
-        ``matching``.
+        ``matching``, ``optimal``.
     seed : int, optional
         Seeds the tie-breaking (and the choices of ``random``): same seed, same assignment.
     **options
-        Passed to the method (``oas``: ``numerator``, ``criterion``; every method:
+        Passed to the method (``oas``: ``numerator``, ``criterion``; ``optimal``: ``solver``,
+        ``time_limit_s``, ``parities``; every method:
         ``reachability``, a precomputed :meth:`FocalPlane.reachability` table).
 
     Examples

@@ -9,7 +9,7 @@ import numpy as np
 from assignment.ordering import tie_ranks
 from assignment.result import Assignment, target_poses
 from models.focal_plane import FocalPlane, Reachability
-from models.geometry import clearance, joint_speeds_deg_s
+from models.geometry import collides, joint_speeds_deg_s
 from models.targets import Targets
 
 __all__ = ["target_based"]
@@ -22,10 +22,12 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     Targets are taken by descending priority; within a priority, the target with the fewest
     free positioners that reach it goes first (counts are updated as positioners are taken;
     equal counts in a seeded random order). For the chosen target every (free positioner,
-    parity) that reaches it is an option; options whose final pose collides with a final pose
-    already assigned to a neighbour are discarded, and of the rest the shortest move from
-    home wins (ties: lower positioner index, then parity -1). A target whose options all
-    collide stays unassigned: no coordination can end in a colliding configuration.
+    parity) that reaches it is an option; options whose final pose collides with a
+    neighbour's pose are discarded — the final pose already assigned to it, or its home pose
+    while it is free (a positioner left free stays home, an obstacle) — and of the rest the
+    shortest move from home wins (ties: lower positioner index, then parity -1). A target
+    whose options all collide stays unassigned: no coordination can end in a colliding
+    configuration, so no assigned final pose collides with anything.
 
     Examples
     --------
@@ -44,8 +46,7 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     free = np.ones(n, dtype=bool)
     done = np.zeros(m, dtype=bool)
     candidates = np.diff(table.target_offsets).astype(np.int64)
-    final_pose = np.full((n, 2), np.nan)
-    placed_mask = np.zeros(n, dtype=bool)
+    final_pose = np.array(focal_plane.home_poses, dtype=float)   # free ones stay home
     heap = [(-int(targets.priority[t]), int(candidates[t]), int(rank[t]), t)
             for t in range(m) if candidates[t] > 0]
     heapq.heapify(heap)
@@ -66,19 +67,18 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
         option_p = table.positioner[option_pair].astype(np.int64)
         pose = target_poses(focal_plane, targets, option_p, np.full(option_p.size, t),
                             option_sign)
-        # every (option, neighbour already placed) pair at once
+        # every (option, neighbour) pair at once, the neighbour placed or at home
         owner, other = [], []
         for o, p in enumerate(option_p.tolist()):
-            placed = focal_plane.neighbours_of(p)
-            placed = placed[placed_mask[placed]]
-            owner.extend([o] * placed.size)
-            other.extend(placed.tolist())
+            around = focal_plane.neighbours_of(p)
+            owner.extend([o] * around.size)
+            other.extend(around.tolist())
         clear = np.ones(len(options), dtype=bool)
         if owner:
             owner, other = np.array(owner), np.array(other)
-            gap = clearance(spec, centers[option_p[owner]], pose[owner], centers[other],
-                            final_pose[other])
-            clear[owner[gap < 2 * spec.safety_mm]] = False
+            hit = collides(spec, centers[option_p[owner]], pose[owner], centers[other],
+                           final_pose[other])
+            clear[owner[hit]] = False
         if not clear.any():
             continue
         seconds = (np.abs(pose - focal_plane.home_poses[option_p]) / speed).max(axis=1)
@@ -87,7 +87,6 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
         p = int(option_p[o])
         free[p] = False
         final_pose[p] = pose[o]
-        placed_mask[p] = True
         chosen.append((p, t))
         chosen_parity.append(int(option_sign[o]))
         for k in table.pairs_of_positioner(p).tolist():

@@ -39,10 +39,10 @@ from assignment import assign, resolve_final_collisions  # noqa: E402
 from models import hex_focal_plane, random_targets  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 
-HEADER = ("| positioners | assigner | mode | assigned | coordinated | wall s "
+HEADER = ("| positioners | seed | assigner | mode | assigned | coordinated | wall s "
           "| positioner-steps / s | convergence | of assigned | deadlocks | collisions "
           "| rounds | plan s |\n"
-          "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 
 MODES = ("forward:keep", "forward:resolve", "reverse:resolve")
 """direction:final-collision handling, as ``fibersct hybrid --direction/--final-collisions``."""
@@ -57,6 +57,8 @@ def main(argv=None) -> int:
                         help="direction:final-collisions (default all three)")
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seeds", type=int, default=1,
+                        help="fields per size: seeds --seed .. --seed + K - 1 (default 1)")
     parser.add_argument("--plot", type=Path, help="write convergence over time to this PNG")
     parser.add_argument("--quick", action="store_true", help="7 and 37 positioners, 10 s")
     args = parser.parse_args(argv)
@@ -65,55 +67,68 @@ def main(argv=None) -> int:
     if args.quick:
         args.seconds = min(args.seconds, 10.0)
     print(f"Machine: {platform.machine()}, Python {platform.python_version()}, numpy "
-          f"{np.__version__}; {date.today()}; seed {args.seed}, {args.seconds:g} s simulated")
+          f"{np.__version__}; {date.today()}; {args.seconds:g} s simulated")
     print(HEADER, flush=True)
     curves = {}
     for n in args.sizes:
-        plane = hex_focal_plane(n)
-        field = random_targets(plane, n, seed=args.seed)
-        for method in args.assigners:
-            assigned = assign(plane, field, method, seed=args.seed)
-            resolved = resolve_final_collisions(plane, field, assigned, seed=args.seed)
-            for mode in args.modes:
-                direction, handling = mode.split(":")
-                a = resolved if handling == "resolve" else assigned
-                priorities = np.where(a.assigned, field.priority[np.maximum(a.target_of, 0)],
-                                      0)
-                started = time.perf_counter()
-                result = simulate(plane, a, t_max=args.seconds, priorities=priorities,
-                                  seed=args.seed, direction=direction)
-                wall = time.perf_counter() - started
-                converged = int(np.count_nonzero(result.converged))
-                of_assigned = converged / assigned.n_assigned if assigned.n_assigned else 1.0
-                steps = result.steps * int(np.count_nonzero(a.assigned))
-                print(f"| {n} | {method} | {mode} | {assigned.n_assigned} | {a.n_assigned} | "
-                      f"{wall:.2f} | {steps / wall:,.0f} | {result.convergence_rate:.3f} | "
-                      f"{of_assigned:.3f} | {result.deadlocks} | {result.collisions} | "
-                      f"{result.rounds} | {result.time_s:.2f} |", flush=True)
+        for seed in range(args.seed, args.seed + args.seeds):
+            curves.update(_run_size(n, seed, args))
+    if args.plot:
+        _plot(curves, args)
+    return 0
+
+
+def _run_size(n: int, seed: int, args) -> dict:
+    """Every assigner and mode on one field: prints the rows, returns the convergence curves
+    of the first seed."""
+    plane = hex_focal_plane(n)
+    field = random_targets(plane, n, seed=seed)
+    curves = {}
+    for method in args.assigners:
+        assigned = assign(plane, field, method, seed=seed)
+        resolved = resolve_final_collisions(plane, field, assigned, seed=seed)
+        for mode in args.modes:
+            direction, handling = mode.split(":")
+            a = resolved if handling == "resolve" else assigned
+            priorities = np.where(a.assigned, field.priority[np.maximum(a.target_of, 0)], 0)
+            started = time.perf_counter()
+            result = simulate(plane, a, t_max=args.seconds, priorities=priorities, seed=seed,
+                              direction=direction)
+            wall = time.perf_counter() - started
+            converged = int(np.count_nonzero(result.converged))
+            of_assigned = converged / assigned.n_assigned if assigned.n_assigned else 1.0
+            steps = result.steps * int(np.count_nonzero(a.assigned))
+            print(f"| {n} | {seed} | {method} | {mode} | {assigned.n_assigned} | "
+                  f"{a.n_assigned} | {wall:.2f} | {steps / wall:,.0f} | "
+                  f"{result.convergence_rate:.3f} | {of_assigned:.3f} | {result.deadlocks} | "
+                  f"{result.collisions} | {result.rounds} | {result.time_s:.2f} |", flush=True)
+            if seed == args.seed:
                 curves[(n, method, mode)] = (np.sort(result.time_to_converge[result.converged]),
                                              a.n_assigned, result.time_s)
-    if args.plot:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, axes = plt.subplots(1, len(args.modes), figsize=(4 * len(args.modes), 3.6),
-                                 sharey=True, squeeze=False)
-        for ax, mode in zip(axes[0], args.modes):
-            for (n, method, kind), (times, assigned, end) in curves.items():
-                if kind != mode or method != "oas" or assigned == 0:
-                    continue
-                t = np.concatenate([[0.0], times, [end]])
-                fraction = np.concatenate([[0.0], np.arange(1, times.size + 1) / assigned,
-                                           [times.size / assigned]])
-                ax.step(t, fraction, where="post", label=f"{n} positioners")
-            ax.set_title(mode, fontsize=9)
-            ax.set_xlabel("simulated time (s)")
-            ax.legend(fontsize=7)
-        axes[0][0].set_ylabel("OAS: fraction of coordinated converged")
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=130)
-        print(f"wrote {args.plot}")
-    return 0
+    return curves
+
+
+def _plot(curves: dict, args) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(args.modes), figsize=(4 * len(args.modes), 3.6),
+                             sharey=True, squeeze=False)
+    for ax, mode in zip(axes[0], args.modes):
+        for (n, method, kind), (times, assigned, end) in curves.items():
+            if kind != mode or method != "oas" or assigned == 0:
+                continue
+            t = np.concatenate([[0.0], times, [end]])
+            fraction = np.concatenate([[0.0], np.arange(1, times.size + 1) / assigned,
+                                       [times.size / assigned]])
+            ax.step(t, fraction, where="post", label=f"{n} positioners")
+        ax.set_title(mode, fontsize=9)
+        ax.set_xlabel("simulated time (s)")
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("OAS: fraction of coordinated converged")
+    fig.tight_layout()
+    fig.savefig(args.plot, dpi=130)
+    print(f"wrote {args.plot}")
 
 
 if __name__ == "__main__":

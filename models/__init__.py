@@ -7,11 +7,11 @@ from models.geometry import (
     forward_kinematics, home_pose, inverse_kinematics, joint_speeds_deg_s, reachable,
     segment_distance,
 )
-from models.targets import Targets, random_targets
+from models.targets import Targets, clustered_targets, random_targets
 
 __all__ = [
     "FocalPlane", "MOONS", "PAPER", "PositionerSpec", "Reachability", "SDSS_V", "Targets",
-    "arm_polygons", "arm_segments", "clearance", "collides", "forward_kinematics",
+    "arm_polygons", "arm_segments", "clearance", "clustered_targets", "collides", "forward_kinematics",
     "hex_focal_plane", "hex_spiral", "home_pose", "inverse_kinematics", "joint_speeds_deg_s",
     "random_targets", "reachable", "segment_distance",
 ]

@@ -13,7 +13,7 @@ from models.tables import read_xy_csv
 if TYPE_CHECKING:
     from models.focal_plane import FocalPlane
 
-__all__ = ["Targets", "random_targets"]
+__all__ = ["Targets", "clustered_targets", "random_targets"]
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -95,6 +95,47 @@ class Targets:
         Path(path).write_text("\n".join(lines) + "\n")
 
 
+def _priority_weights(priorities) -> np.ndarray:
+    """Probabilities of priorities 1..k from an int ``k`` (uniform) or a sequence of weights."""
+    if isinstance(priorities, (int, np.integer)):
+        if priorities < 1:
+            raise ValueError(f"priorities must be at least 1, got {priorities}")
+        return np.full(int(priorities), 1.0 / int(priorities))
+    weights = np.asarray(priorities, dtype=float)
+    if weights.ndim != 1 or weights.size == 0 or (weights < 0).any() or weights.sum() <= 0:
+        raise ValueError("priorities must be a positive int or non-negative weights "
+                         "with a positive sum")
+    return weights / weights.sum()
+
+
+def _check_count(n, name: str = "n") -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise ValueError(f"{name} must be a whole number of targets, got {n!r}")
+    if n < 0:
+        raise ValueError(f"{name} must be non-negative, got {n}")
+    return int(n)
+
+
+def _in_workspace(focal_plane: "FocalPlane", points: np.ndarray) -> np.ndarray:
+    """Boolean mask of the points inside some positioner's workspace annulus."""
+    spec = focal_plane.spec
+    near = cKDTree(points).sparse_distance_matrix(cKDTree(focal_plane.centers), spec.r_max_mm,
+                                                  output_type="ndarray")
+    inside = np.zeros(points.shape[0], dtype=bool)
+    inside[near["i"][near["v"] >= spec.r_min_mm]] = True
+    return inside
+
+
+def _sample(focal_plane: "FocalPlane", n: int, draw) -> np.ndarray:
+    """``n`` points from ``draw(size)`` (an (size, 2) sampler), keeping those in a
+    workspace: rejection sampling in batches."""
+    points = np.zeros((0, 2))
+    while points.shape[0] < n:
+        batch = draw(max(2 * (n - points.shape[0]), 64))
+        points = np.concatenate([points, batch[_in_workspace(focal_plane, batch)]])
+    return points[:n]
+
+
 def random_targets(focal_plane: "FocalPlane", n: int, seed=None,
                    priorities: int | Sequence[float] = 5) -> Targets:
     """A seeded field of ``n`` targets, uniform over the union of the positioners' workspaces.
@@ -119,34 +160,77 @@ def random_targets(focal_plane: "FocalPlane", n: int, seed=None,
     >>> len(field), int(field.priority.min()) >= 1
     (10, True)
     """
-    if n < 0:
-        raise ValueError(f"n must be non-negative, got {n}")
+    n = _check_count(n)
     rng = np.random.default_rng(seed)
-    spec = focal_plane.spec
     if focal_plane.n_positioners == 0 and n:
         raise ValueError("a focal plane without positioners has no workspace to draw from")
-    if isinstance(priorities, (int, np.integer)):
-        if priorities < 1:
-            raise ValueError(f"priorities must be at least 1, got {priorities}")
-        weights = np.ones(int(priorities))
-    else:
-        weights = np.asarray(priorities, dtype=float)
-        if weights.ndim != 1 or weights.size == 0 or (weights < 0).any() or weights.sum() <= 0:
-            raise ValueError("priorities must be a positive int or non-negative weights "
-                             "with a positive sum")
-    centers = focal_plane.centers
-    low = centers.min(axis=0) - spec.r_max_mm
-    high = centers.max(axis=0) + spec.r_max_mm
-    tree = cKDTree(centers)
-    points = np.zeros((0, 2))
-    while points.shape[0] < n:  # rejection sampling from the bounding box, in batches
-        batch = rng.uniform(low, high, size=(max(2 * (n - points.shape[0]), 64), 2))
-        near = cKDTree(batch).sparse_distance_matrix(tree, spec.r_max_mm,
-                                                     output_type="ndarray")
-        inside = np.zeros(batch.shape[0], dtype=bool)  # in the annulus of some positioner
-        inside[near["i"][near["v"] >= spec.r_min_mm]] = True
-        keep = np.flatnonzero(inside)
-        points = np.concatenate([points, batch[keep]])
-    points = points[:n]
-    priority = rng.choice(np.arange(1, weights.size + 1), size=n, p=weights / weights.sum())
+    weights = _priority_weights(priorities)
+    low, high = _bounding_box(focal_plane)
+    points = _sample(focal_plane, n, lambda size: rng.uniform(low, high, size=(size, 2)))
+    priority = rng.choice(np.arange(1, weights.size + 1), size=n, p=weights)
+    return Targets(points, priority.astype(np.int64))
+
+
+def _bounding_box(focal_plane: "FocalPlane") -> tuple[np.ndarray, np.ndarray]:
+    reach = focal_plane.spec.r_max_mm
+    return focal_plane.centers.min(axis=0) - reach, focal_plane.centers.max(axis=0) + reach
+
+
+CLUSTER_SIGMA_MM = 12.0
+"""Default spread of a cluster: half a MOONS pitch, so a cluster crowds a few positioners."""
+
+
+def clustered_targets(focal_plane: "FocalPlane", n: int, seed=None, *,
+                      clusters: int | None = None, cluster_fraction: float = 0.6,
+                      sigma_mm: float = CLUSTER_SIGMA_MM,
+                      priorities: int | Sequence[float] = 5) -> Targets:
+    """A seeded field of ``n`` targets: Gaussian clusters over a uniform background.
+
+    A fraction ``cluster_fraction`` of the targets is drawn from ``clusters`` isotropic
+    Gaussians of standard deviation ``sigma_mm`` (centres uniform over the workspaces,
+    targets spread evenly over them, as galaxy groups crowd a few positioners), the rest
+    uniformly over the workspaces (:func:`random_targets`). Points outside every workspace
+    are redrawn, so every target lies in some annulus. Priorities as in
+    :func:`random_targets`.
+
+    Parameters
+    ----------
+    clusters : int, optional
+        Default: one per 10 positioners (at least 1).
+
+    Examples
+    --------
+    >>> from models.focal_plane import hex_focal_plane
+    >>> field = clustered_targets(hex_focal_plane(37), 100, seed=0)
+    >>> len(field), int(field.priority.max()) <= 5
+    (100, True)
+    """
+    n = _check_count(n)
+    if focal_plane.n_positioners == 0 and n:
+        raise ValueError("a focal plane without positioners has no workspace to draw from")
+    clusters = max(1, focal_plane.n_positioners // 10) if clusters is None else \
+        _check_count(clusters, "clusters")
+    if clusters < 1:
+        raise ValueError(f"clusters must be at least 1, got {clusters}")
+    if not 0.0 <= cluster_fraction <= 1.0:
+        raise ValueError(f"cluster_fraction must be in [0, 1], got {cluster_fraction!r}")
+    if not sigma_mm > 0 or not np.isfinite(sigma_mm):
+        raise ValueError(f"sigma_mm must be a positive number of mm, got {sigma_mm!r}")
+    weights = _priority_weights(priorities)
+    rng = np.random.default_rng(seed)
+    low, high = _bounding_box(focal_plane)
+    centres = _sample(focal_plane, clusters, lambda size: rng.uniform(low, high, (size, 2)))
+    in_clusters = int(round(cluster_fraction * n))
+    member = np.arange(in_clusters) % clusters
+
+    def around(size: int) -> np.ndarray:
+        which = member[rng.integers(0, max(in_clusters, 1), size=size)] if in_clusters else \
+            np.zeros(size, dtype=np.int64)
+        return centres[which] + rng.normal(0.0, sigma_mm, size=(size, 2))
+
+    points = np.concatenate([
+        _sample(focal_plane, in_clusters, around),
+        _sample(focal_plane, n - in_clusters, lambda size: rng.uniform(low, high, (size, 2)))])
+    points = points[rng.permutation(n)]
+    priority = rng.choice(np.arange(1, weights.size + 1), size=n, p=weights)
     return Targets(points, priority.astype(np.int64))

@@ -38,6 +38,16 @@ def check_invariants(plane, field, a: Assignment):
     assert np.array_equal(a.positioner_of[targets], assigned)
 
 
+def assign_any(plane, field, method, seed=None):
+    """``assign``; on an empty field the exact method raises (checked here) and the others
+    return an empty assignment, which stands in for it."""
+    if method == "optimal" and len(field) == 0:
+        with pytest.raises(ValueError, match="optimal: the target field is empty"):
+            assign(plane, field, method, seed=seed)
+        return assign(plane, field, "matching")
+    return assign(plane, field, method, seed=seed)
+
+
 def weight(field, a):
     return int(field.priority[a.target_of[a.assigned]].sum())
 
@@ -57,9 +67,9 @@ def max_cardinality(plane, field):
 @given(case=planes_and_fields(), seed=st.integers(0, 1000))
 def test_assignment_is_one_to_one_reachable_and_seeded(method, case, seed):
     plane, field = case
-    a = assign(plane, field, method, seed=seed)
+    a = assign_any(plane, field, method, seed=seed)
     check_invariants(plane, field, a)
-    again = assign(plane, field, method, seed=seed)
+    again = assign_any(plane, field, method, seed=seed)
     assert np.array_equal(a.target_of, again.target_of)
     assert np.array_equal(a.parity, again.parity)
 
@@ -68,7 +78,7 @@ def test_assignment_is_one_to_one_reachable_and_seeded(method, case, seed):
 @given(case=planes_and_fields(), seed=st.integers(0, 1000))
 def test_matching_weighs_at_least_as_much_as_every_method_and_flow_is_maximum(case, seed):
     plane, field = case
-    results = {m: assign(plane, field, m, seed=seed) for m in METHODS}
+    results = {m: assign_any(plane, field, m, seed=seed) for m in METHODS}
     best = weight(field, results["matching"])
     for method, a in results.items():
         assert weight(field, a) <= best, method
@@ -120,12 +130,21 @@ def test_greedy_methods_never_leave_a_higher_priority_target_for_a_lower_one(met
 
 @settings(max_examples=60, deadline=None)
 @given(case=planes_and_fields(), seed=st.integers(0, 1000))
-def test_target_based_final_poses_of_assigned_neighbours_never_collide(case, seed):
+def test_target_based_final_poses_collide_with_nothing(case, seed):
+    """Neither with an assigned neighbour nor with one parked at home."""
     plane, field = case
     a = assign(plane, field, "target_based", seed=seed)
     hits = final_pose_collisions(plane, a)
-    both_assigned = a.assigned[hits[:, 0]] & a.assigned[hits[:, 1]]
-    assert not both_assigned.any()
+    assert not a.assigned[hits].any()
+
+
+def test_target_based_avoids_neighbours_parked_at_home():
+    """The case of the issue that found it: 6 parked neighbours were hit before."""
+    plane = hex_focal_plane(37)
+    field = random_targets(plane, 37, seed=5)
+    a = assign(plane, field, "target_based", seed=0)
+    hits = final_pose_collisions(plane, a)
+    assert hits.shape[0] == 0
 
 
 @pytest.mark.parametrize("method", METHODS)

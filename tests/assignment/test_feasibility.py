@@ -87,8 +87,9 @@ def test_a_parity_flip_is_preferred_to_a_drop():
     assert collide == {(-1, -1): True, (1, -1): False, (-1, 1): True}
     a = Assignment.from_pairs(plane, field, [(0, 0), (1, 1)], parity=[-1, -1])
     b = resolve_final_collisions(plane, field, a, parities="any")
-    assert b.n_assigned == 2 and b.options == dict(final_collisions="resolved", flipped=1,
-                                                    dropped=0)
+    assert b.n_assigned == 2 and (b.options["final_collisions"], b.options["flipped"],
+                                  b.options["dropped"]) == ("resolved", 1, 0)
+    assert b.options["repair"]["gap"] == 0.0
     assert b.parity.tolist() == [1, -1]
     # +1 puts beta above 0, across from the folded home: not allowed by default
     assert a.poses[0, 1] < 0 < b.poses[0, 1]
