@@ -17,7 +17,9 @@ from fibersct.metrics import summarize
 from fibersct.report import format_summary, format_table, write_summary
 from fibersct.results import ResultsDirectory, StudyError
 from fibersct.runner import default_jobs, run_tasks
-from fibersct.scenarios import DEFAULT_ASSIGNERS, FINAL_COLLISIONS, HybridStudy, StatesStudy
+from fibersct.scenarios import (
+    DEFAULT_ASSIGNERS, FIELDS, FINAL_COLLISIONS, HybridStudy, StatesStudy,
+)
 from models.hybrid import DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
 
@@ -108,7 +110,8 @@ def _study_from(args: argparse.Namespace):
     scenarios = args.scenarios or (PAPER_SCENARIOS if args.paper else None)
     options = dict(assigners=tuple(args.assigners or
                                    (tuple(ASSIGNERS) if args.paper else DEFAULT_ASSIGNERS)),
-                   seed=args.seed, targets_per_positioner=args.targets_per_positioner)
+                   seed=args.seed, targets_per_positioner=args.targets_per_positioner,
+                   field=args.field, final_collisions=args.final_collisions)
     if populations:
         options["populations"] = tuple(populations)
     if scenarios:
@@ -118,8 +121,7 @@ def _study_from(args: argparse.Namespace):
                            max_states=args.max_states, engine=args.engine,
                            max_nodes=args.max_nodes, **options)
     return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities,
-                       direction=args.direction, final_collisions=args.final_collisions,
-                       **options)
+                       direction=args.direction, **options)
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -196,7 +198,10 @@ def _assign(args: argparse.Namespace) -> int:
     rows, assignments, collisions = [], {}, {}
     for method in args.assigners or list(ASSIGNERS):
         started = time.perf_counter()
-        a = assign(plane, field, method, seed=args.seed)
+        try:
+            a = assign(plane, field, method, seed=args.seed)
+        except ValueError as error:
+            raise StudyError(str(error)) from None
         seconds = time.perf_counter() - started
         assignments[method] = a
         collisions[method] = np.unique(final_pose_collisions(plane, a)).tolist()
@@ -234,6 +239,16 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
                         help="seeds every field, assigner and simulation (default 0)")
     parser.add_argument("--targets-per-positioner", type=_positive_float, default=1.0,
                         metavar="X", help="targets in a field per positioner (default 1)")
+    parser.add_argument("--field", choices=list(FIELDS), default=defaults.field,
+                        help="target distribution: uniform over the workspaces, or clustered "
+                             f"(Gaussian clusters over a uniform background; default "
+                             f"{defaults.field})")
+    parser.add_argument("--final-collisions", choices=FINAL_COLLISIONS,
+                        default=defaults.final_collisions,
+                        help="keep: coordinate the assignment as it is (the paper's "
+                             "protocol); resolve: first keep the clear sub-assignment of "
+                             "largest priority (parity flips, fewest drops) so that no final "
+                             f"poses collide (default {defaults.final_collisions})")
     parser.add_argument("--jobs", type=_positive_int, default=default_jobs(), metavar="N",
                         help="worker processes (default: all cores, here "
                              f"{default_jobs()}; 1 runs in this process)")
@@ -311,11 +326,6 @@ def build_parser() -> argparse.ArgumentParser:
                              "target (the paper's scheme); reverse: plan from the targets to "
                              "home and play it backwards (default "
                              f"{hybrid_defaults.direction})")
-    hybrid.add_argument("--final-collisions", choices=FINAL_COLLISIONS,
-                        default=hybrid_defaults.final_collisions,
-                        help="keep: coordinate the assignment as it is; resolve: first flip "
-                             "parities and drop the fewest targets so that no final poses "
-                             f"collide (default {hybrid_defaults.final_collisions})")
 
     assign_cmd = commands.add_parser(
         "assign", help="assign one field with several assigners: metrics and a figure",

@@ -3,12 +3,16 @@
 Every row has ``population``, ``assigner``, ``scenarios`` and, per metric, ``<metric>_median``,
 ``<metric>_mean``, ``<metric>_p10`` and ``<metric>_p90``:
 
+- both: ``assigned`` (targets the assigner gave) and ``coordinated`` (those kept for
+  coordination: all of them with ``--final-collisions keep``, the clear subset with
+  ``resolve``), over all scenarios;
 - ``states``: metrics ``states``, ``transitions``, ``largest_component``, ``modular_states``
   (over the scenarios whose supervisor exists, status ``ok``; their median and percentiles are
   taken on a log scale, the mean is the arithmetic mean, the paper's average) and
   ``synthesis_seconds`` (over all scenarios); status counts ``status_ok``, ``status_empty``,
   ``status_over_limit``.
-- ``hybrid``: ``convergence_rate`` (converged over the positioners coordinated),
+- ``hybrid``: ``converged`` (positioners at their targets), ``convergence_rate`` (converged
+  over the positioners coordinated),
   ``convergence_of_assigned`` (converged over the positioners the assigner gave a target; the
   same unless final collisions were resolved first), ``deadlocks``, ``collisions`` over all
   scenarios (records written before a metric existed are left out of its statistics).
@@ -26,9 +30,10 @@ import numpy as np
 __all__ = ["LOG_METRICS", "METRICS", "STATUSES", "summarize"]
 
 METRICS = {
-    "states": ("states", "transitions", "largest_component", "modular_states",
-               "synthesis_seconds"),
-    "hybrid": ("convergence_rate", "convergence_of_assigned", "deadlocks", "collisions"),
+    "states": ("assigned", "coordinated", "states", "transitions", "largest_component",
+               "modular_states", "synthesis_seconds"),
+    "hybrid": ("assigned", "coordinated", "converged", "convergence_rate",
+               "convergence_of_assigned", "deadlocks", "collisions"),
 }
 LOG_METRICS = frozenset({"states", "transitions", "largest_component", "modular_states"})
 STATUSES = ("ok", "empty", "over_limit")

@@ -17,7 +17,8 @@ __all__ = ["format_summary", "format_table", "write_summary"]
 _COLUMNS = {
     "states": [
         ("population", "population", None), ("assigner", "assigner", None),
-        ("scenarios", "scenarios", None), ("ok", "status_ok", None),
+        ("scenarios", "scenarios", None), ("assigned median", "assigned_median", "number"),
+        ("kept median", "coordinated_median", "number"), ("ok", "status_ok", None),
         ("empty", "status_empty", None), ("over limit", "status_over_limit", None),
         ("states median", "states_median", "count"),
         ("states p10–p90", ("states_p10", "states_p90"), "count"),
@@ -29,10 +30,13 @@ _COLUMNS = {
     "hybrid": [
         ("population", "population", None), ("assigner", "assigner", None),
         ("scenarios", "scenarios", None),
+        ("assigned median", "assigned_median", "number"),
+        ("kept median", "coordinated_median", "number"),
+        ("converged median", "converged_median", "number"),
+        ("of assigned median", "convergence_of_assigned_median", "percent"),
         ("convergence median", "convergence_rate_median", "percent"),
         ("convergence mean", "convergence_rate_mean", "percent"),
         ("convergence p10–p90", ("convergence_rate_p10", "convergence_rate_p90"), "percent"),
-        ("of assigned median", "convergence_of_assigned_median", "percent"),
         ("deadlocks median", "deadlocks_median", "number"),
         ("deadlocks mean", "deadlocks_mean", "number"),
         ("collisions mean", "collisions_mean", "number"),

@@ -21,14 +21,18 @@ from assignment import ASSIGNERS, assign, final_pose_collisions, resolve_final_c
 from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, hex_focal_plane
 from models.hybrid import DIRECTIONS, simulate
-from models.targets import Targets, random_targets
+from models.targets import Targets, clustered_targets, random_targets
 
 FINAL_COLLISIONS = ("keep", "resolve")
-"""What a hybrid task does with assigned final poses that collide: coordinate them as they
-are (``keep``, the paper's protocol), or repair the assignment first
+"""What a task does with assigned final poses that collide: coordinate them as they are
+(``keep``, the paper's protocol), or repair the assignment first, keeping the most priority
 (:func:`~assignment.feasibility.resolve_final_collisions`)."""
 
-__all__ = ["DEFAULT_ASSIGNERS", "FINAL_COLLISIONS", "HybridStudy", "StatesStudy",
+FIELDS = {"uniform": random_targets, "clustered": clustered_targets}
+"""Target distributions: uniform over the workspaces, or Gaussian clusters over a uniform
+background (:func:`~models.targets.clustered_targets`)."""
+
+__all__ = ["DEFAULT_ASSIGNERS", "FIELDS", "FINAL_COLLISIONS", "HybridStudy", "StatesStudy",
            "TIMING_FIELDS", "Task", "scenario_field", "task_seed"]
 
 DEFAULT_ASSIGNERS = ("oas", "random", "drainage", "target_based")
@@ -64,8 +68,8 @@ def scenario_field(study, population: int, scenario: int) -> tuple[FocalPlane, T
     """The focal plane and the target field of one scenario of ``study``."""
     plane = _plane(population)
     n_targets = max(1, round(study.targets_per_positioner * population))
-    return plane, random_targets(plane, n_targets, seed=task_seed(study.seed, population,
-                                                                 scenario, 0))
+    draw = FIELDS[study.field]
+    return plane, draw(plane, n_targets, seed=task_seed(study.seed, population, scenario, 0))
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,8 @@ class _Study:
     assigners: tuple[str, ...] = DEFAULT_ASSIGNERS
     seed: int = 0
     targets_per_positioner: float = 1.0
+    field: str = "uniform"
+    final_collisions: str = "keep"
 
     def __post_init__(self):
         object.__setattr__(self, "populations", tuple(int(p) for p in self.populations))
@@ -92,6 +98,12 @@ class _Study:
         if not self.targets_per_positioner > 0:
             raise ValueError(f"targets per positioner must be positive, got "
                              f"{self.targets_per_positioner}")
+        if self.field not in FIELDS:
+            raise ValueError(f"unknown target field {self.field!r}; choose one of "
+                             f"{', '.join(FIELDS)}")
+        if self.final_collisions not in FINAL_COLLISIONS:
+            raise ValueError(f"unknown final-collision handling {self.final_collisions!r}; "
+                             f"choose one of {', '.join(FINAL_COLLISIONS)}")
 
     def tasks(self) -> list[Task]:
         """Every task, population by population, scenario by scenario."""
@@ -110,10 +122,15 @@ class _Study:
         return cls(**{k: v for k, v in values.items() if k in names})
 
     def _assignment(self, task: Task):
+        """The plane, the field, the assignment, and the assignment to coordinate (repaired
+        when ``final_collisions`` is ``resolve``)."""
         plane, targets = scenario_field(self, task.population, task.scenario)
         assignment = assign(plane, targets, task.assigner,
                             seed=task_seed(self.seed, task.population, task.scenario, 1))
-        return plane, targets, assignment
+        coordinated = assignment
+        if self.final_collisions == "resolve":
+            coordinated = resolve_final_collisions(plane, targets, assignment)
+        return plane, targets, assignment, coordinated
 
 
 @dataclass(frozen=True)
@@ -147,15 +164,16 @@ class StatesStudy(_Study):
     def run(self, task: Task) -> dict:
         """The record of one task."""
         started = time.perf_counter()
-        plane, _, assignment = self._assignment(task)
-        result = coordination_supervisor(plane, assignment, resolution_deg=self.resolution_deg,
+        plane, _, assignment, coordinated = self._assignment(task)
+        result = coordination_supervisor(plane, coordinated, resolution_deg=self.resolution_deg,
                                          model=self.model, max_states=self.max_states,
                                          engine=self.engine, max_nodes=self.max_nodes)
         ok = result.status == "ok"
         engines = sorted({c.engine for c in result.components})
         return dict(
             population=task.population, scenario=task.scenario, assigner=task.assigner,
-            assigned=assignment.n_assigned, status=result.status, reason=result.reason,
+            assigned=assignment.n_assigned, coordinated=coordinated.n_assigned,
+            status=result.status, reason=result.reason,
             states=result.states, transitions=result.transitions,
             largest_component=result.largest_component if ok else 0,
             modular_states=result.modular_states if ok else 0,
@@ -178,7 +196,6 @@ class HybridStudy(_Study):
     t_max_s: float = 30.0
     priority_layer: bool = True
     direction: str = "forward"
-    final_collisions: str = "keep"
 
     def __post_init__(self):
         super().__post_init__()
@@ -187,18 +204,12 @@ class HybridStudy(_Study):
         if self.direction not in DIRECTIONS:
             raise ValueError(f"unknown direction {self.direction!r}; choose one of "
                              f"{', '.join(DIRECTIONS)}")
-        if self.final_collisions not in FINAL_COLLISIONS:
-            raise ValueError(f"unknown final-collision handling {self.final_collisions!r}; "
-                             f"choose one of {', '.join(FINAL_COLLISIONS)}")
 
     def run(self, task: Task) -> dict:
         """The record of one task."""
         started = time.perf_counter()
-        plane, targets, assigned = self._assignment(task)
+        plane, targets, assigned, coordinated = self._assignment(task)
         seed = task_seed(self.seed, task.population, task.scenario, 2)
-        coordinated = assigned
-        if self.final_collisions == "resolve":
-            coordinated = resolve_final_collisions(plane, targets, assigned, seed=seed)
         priorities = np.where(coordinated.assigned,
                               targets.priority[np.maximum(coordinated.target_of, 0)], 0)
         result = simulate(plane, coordinated, t_max=self.t_max_s, priorities=priorities,

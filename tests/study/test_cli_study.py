@@ -80,6 +80,30 @@ def test_states_engines_give_the_same_supervisors(tmp_path):
     assert "symbolic" in engines and engines <= {"symbolic", "none"}
 
 
+def test_states_on_clear_fields_reports_assigned_and_kept(tmp_path):
+    out = tmp_path / "clear"
+    process = fibersct("states", "--populations", 4, "--scenarios", 2, "--assigners", "oas",
+                       "optimal", "--final-collisions", "resolve", "--field", "clustered",
+                       "--targets-per-positioner", 2, "--jobs", 1, "--out", out)
+    assert "assigned median" in process.stdout and "kept median" in process.stdout
+    records = read_results(out)
+    assert {r["assigner"] for r in records} == {"oas", "optimal"}
+    for r in records:
+        assert r["coordinated"] <= r["assigned"]
+        assert "collide" not in r["reason"]           # repaired: no final pose collides
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert {"assigned_median", "coordinated_median"} <= set(rows[0])
+
+
+def test_assign_names_a_bad_option_of_the_exact_assigner(tmp_path):
+    empty = tmp_path / "empty.csv"
+    empty.write_text("x_mm,y_mm\n")
+    process = fibersct("assign", "--positioners", 7, "--targets", empty, "--assigners",
+                       "optimal", "--out", tmp_path / "a", check=False)
+    assert process.returncode == 2 and "target field is empty" in process.stderr
+    assert "Traceback" not in process.stderr
+
+
 def test_hybrid_writes_convergence_and_deadlock_plots(tmp_path):
     out = tmp_path / "hybrid"
     process = fibersct("hybrid", "--populations", 7, "--scenarios", 1, "--assigners", "oas",
@@ -152,6 +176,8 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
     (["states", "--engine", "bdd"], "invalid choice: 'bdd'"),
     (["hybrid", "--direction", "up"], "invalid choice: 'up'"),
     (["hybrid", "--final-collisions", "ignore"], "invalid choice: 'ignore'"),
+    (["states", "--final-collisions", "drop"], "invalid choice: 'drop'"),
+    (["states", "--field", "spiral"], "invalid choice: 'spiral'"),
     (["synth", "no/such/plant.gen", "no/such/spec.gen"], "no/such/plant.gen"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, message, tmp_path):

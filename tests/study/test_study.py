@@ -18,6 +18,7 @@ from fibersct.scenarios import (
     TIMING_FIELDS, HybridStudy, StatesStudy, Task, scenario_field, task_seed,
 )
 from models.coordination import coordination_supervisor
+from models.targets import clustered_targets
 
 
 def _without_timing(record):
@@ -45,7 +46,31 @@ def test_states_record_matches_the_coordination_supervisor_it_reports():
         result = coordination_supervisor(plane, a, resolution_deg=study.resolution_deg)
         assert (record["status"], record["states"], record["transitions"]) == (
             result.status, result.states, result.transitions)
-        assert record["assigned"] == a.n_assigned
+        assert record["assigned"] == record["coordinated"] == a.n_assigned
+
+
+@pytest.mark.parametrize("assigner", ["oas", "optimal"])
+def test_a_resolved_states_record_synthesizes_the_clear_assignment(assigner):
+    study = StatesStudy(populations=(7,), scenarios=1, assigners=(assigner,),
+                        final_collisions="resolve")
+    record = study.run(Task(7, 0, assigner))
+    plane, field = scenario_field(study, 7, 0)
+    a = assign(plane, field, assigner, seed=task_seed(0, 7, 0, 1))
+    clear = resolve_final_collisions(plane, field, a)
+    result = coordination_supervisor(plane, clear, resolution_deg=study.resolution_deg)
+    assert (record["status"], record["states"]) == (result.status, result.states)
+    assert record["assigned"] == a.n_assigned and record["coordinated"] == clear.n_assigned
+    assert "target pose" not in result.reason
+    if assigner == "optimal":                     # already clear: nothing to drop
+        assert record["coordinated"] == record["assigned"]
+
+
+def test_a_clustered_field_is_drawn_for_every_assigner_alike():
+    study = HybridStudy(populations=(19,), scenarios=1, field="clustered",
+                        targets_per_positioner=2.0)
+    plane, field = scenario_field(study, 19, 0)
+    again = clustered_targets(plane, 38, seed=task_seed(0, 19, 0, 0))
+    assert np.array_equal(field.xy, again.xy) and len(field) == 38
 
 
 def test_hybrid_record_is_consistent():
@@ -61,9 +86,9 @@ def test_resolved_reverse_hybrid_record_is_consistent():
     study = HybridStudy(populations=(19,), scenarios=1, assigners=("oas",), t_max_s=6.0,
                         direction="reverse", final_collisions="resolve")
     record = study.run(Task(19, 0, "oas"))
-    plane, targets, assigned = study._assignment(Task(19, 0, "oas"))
-    resolved = resolve_final_collisions(plane, targets, assigned,
-                                        seed=task_seed(study.seed, 19, 0, 2))
+    plane, targets = scenario_field(study, 19, 0)
+    assigned = assign(plane, targets, "oas", seed=task_seed(study.seed, 19, 0, 1))
+    resolved = resolve_final_collisions(plane, targets, assigned)
     assert record["assigned"] == assigned.n_assigned
     assert record["coordinated"] == record["clear_finals"] == resolved.n_assigned
     assert record["converged"] + record["given_up"] == record["coordinated"]
