@@ -214,15 +214,10 @@ def _components(options: Options, alive, conflict_a, conflict_b, need_a, h, supp
     implications = [(int(need_a[h[g[0]]]), support[g])
                     for g in _groups(h[keep], np.flatnonzero(keep))]
     # the option-conflict graph: a chain through each clique, an edge to each needed option
-    rows, cols = [], []
-    for clique in cliques:
-        rows.append(clique[:-1])
-        cols.append(clique[1:])
-    for a, needed in implications:
-        rows.append(np.full(needed.size, a))
-        cols.append(needed)
-    rows = np.concatenate(rows) if rows else np.zeros(0, np.int64)
-    cols = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+    starts = [c[:-1] for c in cliques] + [np.full(b.size, a) for a, b in implications]
+    ends = [c[1:] for c in cliques] + [b for _, b in implications]
+    rows = np.concatenate(starts) if starts else np.zeros(0, np.int64)
+    cols = np.concatenate(ends) if ends else np.zeros(0, np.int64)
     graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(m, m))
     _, label = connected_components(graph, directed=False)
     parts = {int(k): g for k, g in zip(np.unique(label[live]), _groups(label[live], live))}

@@ -33,6 +33,7 @@ class AssignmentMetrics:
     spread_mm: float
     final_collisions: int
     final_collisions_assigned: int
+    optimality_gap: float | None = None
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -62,7 +63,9 @@ def assignment_metrics(focal_plane: FocalPlane, targets: Targets,
     - ``spread_mm``: mean distance from each assigned positioner's centre to the nearest other
       assigned one (NaN with fewer than two);
     - ``final_collisions``: neighbour pairs whose final poses collide (free positioners at
-      home); ``final_collisions_assigned``: those between two assigned positioners.
+      home); ``final_collisions_assigned``: those between two assigned positioners;
+    - ``optimality_gap``: the proven relative gap in total priority recorded by the exact
+      assigner (``options["gap"]``; for a repaired assignment, its repair's), else None.
 
     Examples
     --------
@@ -107,4 +110,12 @@ def assignment_metrics(focal_plane: FocalPlane, targets: Targets,
         spread_mm=spread,
         final_collisions=int(hits.shape[0]),
         final_collisions_assigned=int(np.count_nonzero(assignment.assigned[hits[:, 0]]
-                                                       & assignment.assigned[hits[:, 1]])))
+                                                       & assignment.assigned[hits[:, 1]])),
+        optimality_gap=_gap(assignment))
+
+
+def _gap(assignment: Assignment) -> float | None:
+    """The proven gap an exact solve recorded in the assignment's options, if any."""
+    record = assignment.options.get("repair", assignment.options)
+    gap = record.get("gap")
+    return None if gap is None else float(gap)

@@ -115,39 +115,42 @@ def _cpsat(problem: Packing, time_limit_s: float, fixed):
                           "fibersct[cpsat]); solver='highs' needs nothing more") from error
 
     model = cp_model.CpModel()
-    x = [model.NewBoolVar(f"x{i}") for i in range(problem.n)]
+    x = [model.new_bool_var(f"x{i}") for i in range(problem.n)]
     for clique in problem.cliques:
-        model.AddAtMostOne(x[i] for i in clique.tolist())
+        model.add_at_most_one(x[i] for i in clique.tolist())
     for a, needed in problem.implications:
-        model.AddBoolOr([x[b] for b in needed.tolist()] + [x[a].Not()])
+        model.add_bool_or([x[b] for b in needed.tolist()] + [~x[a]])
     weight = problem.weight.tolist()
     if fixed is None:
-        model.Maximize(sum(w * v for w, v in zip(weight, x)))
+        model.maximize(sum(w * v for w, v in zip(weight, x)))
     else:
         value, hint = fixed
-        model.Add(sum(w * v for w, v in zip(weight, x)) >= value)
+        model.add(sum(w * v for w, v in zip(weight, x)) >= value)
         for v, h in zip(x, hint.tolist()):
-            model.AddHint(v, bool(h))
-        model.Minimize(sum(c * v for c, v in zip(problem.cost.tolist(), x)))
+            model.add_hint(v, bool(h))
+        model.minimize(sum(c * v for c, v in zip(problem.cost.tolist(), x)))
     engine = cp_model.CpSolver()
     engine.parameters.max_time_in_seconds = float(time_limit_s)
     engine.parameters.num_workers = 1           # deterministic: same problem, same answer
     engine.parameters.random_seed = 0
-    status = engine.Solve(model)
+    status = engine.solve(model)
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return _nothing_found(problem, fixed)
-    chosen = np.array([engine.Value(v) for v in x], dtype=np.int64)
+    chosen = np.array([engine.value(v) for v in x], dtype=np.int64)
     proven = status == cp_model.OPTIMAL
     if fixed is not None:
         return chosen, fixed[0], proven
-    return chosen, int(np.floor(engine.BestObjectiveBound() + 1e-6)), proven
+    return chosen, int(np.floor(engine.best_objective_bound + 1e-6)), proven
 
 
 def _highs(problem: Packing, time_limit_s: float, fixed):
     from scipy.optimize import Bounds, LinearConstraint, milp
     from scipy.sparse import coo_matrix
 
-    rows, cols, data, upper = [], [], [], []
+    rows: list = []
+    cols: list = []
+    data: list = []
+    upper: list[float] = []
     for clique in problem.cliques:
         rows.append(np.full(clique.size, len(upper)))
         cols.append(clique)
@@ -158,7 +161,7 @@ def _highs(problem: Packing, time_limit_s: float, fixed):
         cols.append(np.concatenate([[a], needed]))
         data.append(np.concatenate([[1.0], -np.ones(needed.size)]))
         upper.append(0.0)
-    lower = [-np.inf] * len(upper)
+    lower: list[float] = [-np.inf] * len(upper)
     if fixed is not None:                        # the first objective held at its optimum
         rows.append(np.full(problem.n, len(upper)))
         cols.append(np.arange(problem.n))

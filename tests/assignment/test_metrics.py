@@ -57,3 +57,18 @@ def test_final_collisions_agree_with_pairwise_collides(case):
     m = assignment_metrics(plane, field, a)
     assert 0.0 <= m.completeness <= 1.0 and 0.0 <= m.weighted_completeness <= 1.0
     assert m.n_assigned + m.n_unreachable <= len(field)
+
+
+def test_the_proven_gap_is_reported_for_exact_solves_only():
+    from assignment import assign, resolve_final_collisions
+    from models.focal_plane import hex_focal_plane
+    from models.targets import random_targets
+
+    plane = hex_focal_plane(19)
+    field = random_targets(plane, 38, seed=4)
+    exact = assign(plane, field, "optimal")
+    assert assignment_metrics(plane, field, exact).optimality_gap == 0.0
+    greedy = assign(plane, field, "oas", seed=0)
+    assert assignment_metrics(plane, field, greedy).optimality_gap is None
+    repaired = resolve_final_collisions(plane, field, greedy)
+    assert assignment_metrics(plane, field, repaired).optimality_gap == 0.0
