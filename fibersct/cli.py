@@ -20,6 +20,7 @@ from fibersct.runner import default_jobs, run_tasks
 from fibersct.scenarios import (
     DEFAULT_ASSIGNERS, FIELDS, FINAL_COLLISIONS, HybridStudy, StatesStudy,
 )
+from models.automata import MODELS
 from models.hybrid import DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
 
@@ -293,8 +294,10 @@ def build_parser() -> argparse.ArgumentParser:
                         default=states_defaults.resolution_deg, metavar="DEG",
                         help=f"waypoint resolution in degrees (default "
                              f"{states_defaults.resolution_deg:g})")
-    states.add_argument("--model", choices=["path", "grid"], default=states_defaults.model,
-                        help="positioner automaton: the path to the target or the joint grid")
+    states.add_argument("--model", choices=list(MODELS), default=states_defaults.model,
+                        help="positioner automaton: the path to the target, the joint grid, "
+                             "or routes (the straight line, alpha first, beta first; the "
+                             f"supervisor chooses) (default {states_defaults.model})")
     states.add_argument("--max-states", type=_positive_int,
                         default=states_defaults.max_states, metavar="N",
                         help=f"explicit engine, per conflict component; past it the scenario "

@@ -18,6 +18,7 @@ from functools import lru_cache
 import numpy as np
 
 from assignment import ASSIGNERS, assign, final_pose_collisions, resolve_final_collisions
+from models.automata import MODELS
 from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, hex_focal_plane
 from models.hybrid import DIRECTIONS, simulate
@@ -154,8 +155,8 @@ class StatesStudy(_Study):
         super().__post_init__()
         if not 0 < self.resolution_deg < 360:
             raise ValueError(f"resolution must be in (0, 360) degrees, got {self.resolution_deg}")
-        if self.model not in ("path", "grid"):
-            raise ValueError(f"model must be 'path' or 'grid', got {self.model!r}")
+        if self.model not in MODELS:
+            raise ValueError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
         if self.max_states < 1:
             raise ValueError(f"max states must be positive, got {self.max_states}")
         if self.engine not in ENGINES:

@@ -15,6 +15,13 @@ The "grid" model (small studies): waypoints on the grid of the joint-space box b
 and target, moves along either joint (``afwd_i``, ``aback_i``, ``bfwd_i``, ``bback_i``, all
 controllable, then ``arrive_i``).
 
+The "routes" model: several joint-space polylines from home to the target (by default the
+straight line, alpha first with beta folded, and beta first: :func:`default_routes`), each
+cut at the resolution like the path and sharing only home and the target. Route 0 moves with
+``fwd_i`` / ``back_i`` (the path model's events), route r ≥ 1 with ``fwd_i_r`` / ``back_i_r``;
+all complete with ``arrive_i``. So the supervisor chooses a route by the controllable event
+that enters it at home, and with the straight route alone the automaton is the path model's.
+
 Event names carry the positioner index, so automata of different positioners share no event.
 """
 
@@ -31,11 +38,12 @@ from models.focal_plane import FocalPlane
 from models.geometry import _QUAD_SEGS, PositionerSpec, arm_segments, home_pose
 from supervisor import Automaton
 
-__all__ = ["PositionerAutomaton", "positioner_automaton", "sweep_samples", "one_phase_abstraction",
-           "MODELS",
-           "POLYGON_TOLERANCE_MM"]
+__all__ = ["MODELS", "POLYGON_TOLERANCE_MM", "PositionerAutomaton", "default_routes",
+           "one_phase_abstraction", "positioner_automaton", "sweep_samples"]
 
-MODELS = ("path", "grid")
+MODELS = ("path", "grid", "routes")
+_SAME_POSE_DEG = 1e-9
+"""Two waypoints closer than this (in both joints) are the same pose."""
 POLYGON_TOLERANCE_MM = 0.01
 """Extra buffer on every collision region: covers the capsule polygons' inscribed arcs."""
 
@@ -263,9 +271,102 @@ def _grid_automaton(i: int, home: np.ndarray, target: np.ndarray, resolution_deg
         np.array(move, np.int64)
 
 
+def default_routes(home, target) -> list[np.ndarray]:
+    """The three routes of the ``routes`` model, as waypoint sequences from home to target:
+    the straight joint line; alpha first with beta held folded, then beta
+    (retract–rotate–extend, the reverse planner's scheme: at home beta is folded already);
+    beta first, then alpha.
+
+    Examples
+    --------
+    >>> [r.tolist() for r in default_routes([0.0, -180.0], [60.0, -90.0])]
+    [[[0.0, -180.0], [60.0, -90.0]], [[0.0, -180.0], [60.0, -180.0], [60.0, -90.0]], [[0.0, -180.0], [0.0, -90.0], [60.0, -90.0]]]
+    """
+    home, target = np.asarray(home, dtype=float), np.asarray(target, dtype=float)
+    return [np.array([home, target]),
+            np.array([home, [target[0], home[1]], target]),
+            np.array([home, [home[0], target[1]], target])]
+
+
+def _check_routes(spec: PositionerSpec, i: int, home, target, routes) -> list[np.ndarray]:
+    """The routes as float arrays without repeated waypoints or duplicate routes; a
+    ValueError names the positioner and route of anything malformed."""
+    checked: list[np.ndarray] = []
+    for r, route in enumerate(routes):
+        points = np.asarray(route, dtype=float)
+        if points.size == 0:
+            raise ValueError(f"positioner {i}, route {r}: the route is empty")
+        if points.ndim != 2 or points.shape[1] != 2 or not np.isfinite(points).all():
+            raise ValueError(f"positioner {i}, route {r}: waypoints must be finite "
+                             f"(alpha_deg, beta_deg) pairs, got shape {points.shape}")
+        if np.abs(points[0] - home).max() > _SAME_POSE_DEG:
+            raise ValueError(f"positioner {i}, route {r}: starts at {points[0].tolist()}, not "
+                             f"at the home pose {home.tolist()}")
+        if np.abs(points[-1] - target).max() > _SAME_POSE_DEG:
+            raise ValueError(f"positioner {i}, route {r}: ends at {points[-1].tolist()}, not "
+                             f"at the target pose {target.tolist()}")
+        for k, (a, b) in enumerate(points):
+            for value, (low, high), joint in ((a, spec.alpha_limits_deg, "alpha"),
+                                              (b, spec.beta_limits_deg, "beta")):
+                if not low - _SAME_POSE_DEG <= value <= high + _SAME_POSE_DEG:
+                    raise ValueError(f"positioner {i}, route {r}: waypoint {k} has {joint} "
+                                     f"{value:.3f}°, outside the joint limits [{low}, {high}]")
+        keep = np.concatenate([[True], np.abs(np.diff(points, axis=0)).max(axis=1)
+                               > _SAME_POSE_DEG])
+        points = points[keep]
+        if points.shape[0] == 1:                     # home is the target: one pose
+            points = np.array([home, target])
+        if not any(p.shape == points.shape and np.abs(p - points).max() <= _SAME_POSE_DEG
+                   for p in checked):
+            checked.append(points)
+    if not checked:
+        raise ValueError(f"positioner {i}: no route given")
+    return checked
+
+
+def _routes_automaton(i: int, home: np.ndarray, target: np.ndarray, resolution_deg: float,
+                      routes: list[np.ndarray]):
+    """Waypoints 0 (home) … W-1 (target), each route's interior waypoints in between; states
+    are the waypoints, then a forward and a backward moving state per segment."""
+    if np.abs(target - home).max() <= _SAME_POSE_DEG:
+        return _path_automaton(i, home, target, resolution_deg)
+    interior, chains = [], []
+    for route in routes:
+        legs = []
+        for a, b in zip(route[:-1], route[1:]):
+            k = max(1, math.ceil(float(np.abs(b - a).max()) / resolution_deg - 1e-9))
+            legs.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
+        points = np.concatenate(legs)[:-1]          # without home and target
+        chains.append(np.arange(len(interior) + 1, len(interior) + 1 + points.shape[0]))
+        interior.extend(points)
+    w = len(interior) + 2
+    waypoints = np.array([home, *interior, target]).reshape(-1, 2)
+    segments, owners = [], []
+    for r, chain in enumerate(chains):
+        path = [0, *chain.tolist(), w - 1]
+        segments += list(zip(path[:-1], path[1:]))
+        owners += [r] * (len(path) - 1)
+    arrive = f"arrive_{i}"
+    names = [(f"fwd_{i}", f"back_{i}")] + [(f"fwd_{i}_{r}", f"back_{i}_{r}")
+                                           for r in range(1, len(routes))]
+    triples, move = [], [(-1, -1)] * w
+    for g, ((u, v), r) in enumerate(zip(segments, owners)):
+        forward, backward = w + 2 * g, w + 2 * g + 1
+        triples += [(u, names[r][0], forward), (forward, arrive, v),
+                    (v, names[r][1], backward), (backward, arrive, u)]
+        move += [(u, v), (v, u)]
+    s = len(segments)
+    automaton = Automaton.from_transitions(
+        triples, 0, [w - 1], controllable=[e for pair in names for e in pair],
+        uncontrollable=[arrive], states=range(w + 2 * s), name=f"P{i}")
+    state_region = np.concatenate([np.arange(w), w + np.repeat(np.arange(s), 2)])
+    return automaton, waypoints, np.array(segments, np.int64).reshape(-1, 2), \
+        state_region.astype(np.int64), np.array(move, np.int64)
+
+
 def positioner_automaton(focal_plane: FocalPlane, i: int, target_pose, resolution_deg: float,
-                         model: str = "path", step_mm: float | None = None
-                         ) -> PositionerAutomaton:
+                         model: str = "path", step_mm: float | None = None,
+                         routes=None) -> PositionerAutomaton:
     """The automaton of positioner ``i`` moving from home to ``target_pose``.
 
     Parameters
@@ -277,17 +378,23 @@ def positioner_automaton(focal_plane: FocalPlane, i: int, target_pose, resolutio
         Final pose, inside the joint limits (e.g. ``assignment.poses[i]``).
     resolution_deg : float
         Largest joint step between waypoints, degrees.
-    model : {"path", "grid"}
+    model : {"path", "grid", "routes"}
     step_mm : float, optional
         Sampling of sweeps: no arm point moves more than this between samples (default half
-        the safety margin, so the tip moves less than the margin, as DESIGN asks).
+        the safety margin, so the tip moves less than the margin).
+    routes : list of (m, 2) arrays, optional
+        ``model="routes"``: the waypoint sequences, each from the home pose to the target
+        pose (default :func:`default_routes`). Repeated waypoints and duplicate routes are
+        dropped; route 0 keeps the path model's event names.
 
     Raises
     ------
     ValueError
         For a positioner index out of range, a target pose outside the joint limits, a
         resolution that is not positive, or one so coarse (at least the widest joint range)
-        that no path could have an intermediate waypoint.
+        that no path could have an intermediate waypoint; for a route that is empty, does
+        not start at home or end at the target, or leaves the joint limits (naming the
+        positioner and the route); for ``routes`` with another model.
 
     Examples
     --------
@@ -299,9 +406,17 @@ def positioner_automaton(focal_plane: FocalPlane, i: int, target_pose, resolutio
     """
     target = _validate(focal_plane, i, target_pose, resolution_deg, model)
     home = home_pose(focal_plane.spec)
-    build = _path_automaton if model == "path" else _grid_automaton
-    automaton, waypoints, segments, state_region, move = build(int(i), home, target,
-                                                                float(resolution_deg))
+    if routes is not None and model != "routes":
+        raise ValueError(f"positioner {i}: routes are given but the model is {model!r}; use "
+                         "model='routes'")
+    if model == "routes":
+        chosen = _check_routes(focal_plane.spec, int(i), home, target,
+                               default_routes(home, target) if routes is None else routes)
+        built = _routes_automaton(int(i), home, target, float(resolution_deg), chosen)
+    else:
+        build = _path_automaton if model == "path" else _grid_automaton
+        built = build(int(i), home, target, float(resolution_deg))
+    automaton, waypoints, segments, state_region, move = built
     spec = focal_plane.spec
     step = spec.safety_mm / 2 if step_mm is None else float(step_mm)
     if not step > 0:

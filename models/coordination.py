@@ -180,8 +180,8 @@ def conflict_order(positioners, edges) -> list[int]:
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
-                            order: str = "rcm", pair_check: bool = True
-                            ) -> CoordinationResult:
+                            order: str = "rcm", pair_check: bool = True,
+                            routes=None) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
     Parameters
@@ -191,7 +191,13 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         Its final ``poses`` are the targets; free positioners stay home as static obstacles.
     resolution_deg : float
         Waypoint resolution of the positioner automata (degrees).
-    model : {"path", "grid"}
+    model : {"path", "grid", "routes"}
+        The positioner automata (:mod:`models.automata`): one joint-space line per
+        positioner, the joint grid, or several routes to choose from.
+    routes : dict or callable, optional
+        ``model="routes"``: the routes of each positioner, ``{i: [waypoint sequences]}`` or a
+        function ``(i, home_pose, target_pose) -> [waypoint sequences]``; positioners
+        missing from a dict get :func:`~models.automata.default_routes`.
     max_states : int, optional
         Per component: past it the component is "over_limit" (never a MemoryError); the
         explicit engine's limit.
@@ -244,7 +250,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     started = time.perf_counter()
     assigned = np.flatnonzero(assignment.target_of >= 0).tolist()
     automata = {i: positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg,
-                                        model) for i in assigned}
+                                        model, routes=_routes_of(routes, i, focal_plane,
+                                                                 assignment.poses[i]))
+                for i in assigned}
     for a in automata.values():
         _ = a.region_parts  # build (and cache) the geometry here: timings split cleanly
     geometry_done = time.perf_counter()
@@ -333,6 +341,15 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                               dict(geometry=geometry_done - started,
                                    specs=specs_done - geometry_done,
                                    synthesis=done - specs_done))
+
+
+def _routes_of(routes, i: int, focal_plane: FocalPlane, target):
+    """The routes given for positioner ``i`` (None: the model's default)."""
+    if routes is None:
+        return None
+    if callable(routes):
+        return routes(i, np.array(focal_plane.home_poses[i]), np.asarray(target, dtype=float))
+    return routes.get(i)
 
 
 def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[str]:
