@@ -119,10 +119,14 @@ def test_capsule_clearance_agrees_with_shapely_polygons(dx, dy, a1, b1, a2, b2):
     arms_a = arm_polygons(PAPER, [0, 0], a1, b1)
     arms_b = arm_polygons(PAPER, center_b, a2, b2)
     polygon_gap = min(shapely.distance(x, y) for x in arms_a for y in arms_b)
+    # the polygons are inscribed in the capsules (0.005 mm at r = 4 mm): within 0.01 mm of
+    # touching, they may or may not touch
     if gap > 0:
         assert polygon_gap == pytest.approx(gap, abs=0.01)
-    else:
+    elif gap < -0.01:
         assert polygon_gap == 0.0
+    else:
+        assert polygon_gap <= 0.01
     buffered_a = arm_polygons(PAPER, [0, 0], a1, b1, PAPER.safety_mm)
     buffered_b = arm_polygons(PAPER, center_b, a2, b2, PAPER.safety_mm)
     hit = any(shapely.intersects(x, y) for x in buffered_a for y in buffered_b)
