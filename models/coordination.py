@@ -24,6 +24,7 @@ from models.automata import PositionerAutomaton, positioner_automaton, sweep_sam
 from models.collisions import collision_mask, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
+from models.plans import Plan, timed_plan
 from supervisor import Automaton, StateLimitError, supcon
 from supervisor.symbolic import NodeLimitError, cudd_available, require_cudd, symbolic_supcon
 
@@ -95,6 +96,7 @@ class CoordinationResult:
     components: list[ComponentResult]
     automata: dict[int, PositionerAutomaton] = field(repr=False)
     seconds: dict = field(default_factory=dict)
+    conflict_pairs: list = field(default_factory=list, repr=False)
 
     @property
     def largest_component(self) -> int:
@@ -117,6 +119,13 @@ class CoordinationResult:
             events += (sup.shortest_accepted_string() if component.engine == "symbolic"
                        else shortest_accepted_string(sup))
         return Schedule(events, self.automata)
+
+    def plan(self) -> Plan:
+        """The schedule as a concurrent timed plan (:func:`~models.plans.timed_plan`): every
+        move starts as soon as the supervisor's order among conflicting neighbours allows,
+        at the spec's joint speeds; ``duration_s`` against ``lower_bound_s``, the longest
+        solo move. Raises ValueError when the status is not ``"ok"``."""
+        return timed_plan(self.schedule().events, self.automata, self.conflict_pairs)
 
 
 def shortest_accepted_string(automaton: Automaton) -> list[str]:
@@ -235,6 +244,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     ('ok', 208, 127, 300)
     >>> replay(plane, result.schedule()).collisions
     []
+    >>> plan = result.plan()                  # concurrent, timed at the joint speeds
+    >>> plan.duration_s <= plan.sequential_s and plan.lower_bound_s <= plan.duration_s
+    True
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
@@ -340,7 +352,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     return CoordinationResult(status, reason, states, transitions, components, automata,
                               dict(geometry=geometry_done - started,
                                    specs=specs_done - geometry_done,
-                                   synthesis=done - specs_done))
+                                   synthesis=done - specs_done),
+                              conflict_pairs=sorted(pair_masks))
 
 
 def _routes_of(routes, i: int, focal_plane: FocalPlane, target):

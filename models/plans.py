@@ -1,0 +1,176 @@
+"""Concurrent timed plans from a supervisor's event string, and their replay in time.
+
+A supervisor accepts strings: one event at a time. A focal plane moves every positioner at
+once. :func:`timed_plan` turns an accepted string into a plan in which positioners move
+together: each move (a controllable start, completed by its ``arrive``) starts as soon as
+its positioner is free and every earlier event of a *conflicting* neighbour (a pair with a
+collision constraint) has happened; moves last what the spec's joint speeds allow (both
+joints interpolated linearly, the slower one at full speed). Events of positioners without a
+constraint between them are independent and overlap freely.
+
+Why this is safe: for every conflicting pair the plan keeps the string's order of starts,
+and a start is never earlier than in that order. Arrivals may come earlier than the string
+has them; an early arrival only shrinks what a positioner occupies (a waypoint lies inside
+the sweep it ends), so every pair of regions the plan passes through is covered by a pair of
+states the supervisor allowed. :func:`replay_plan` checks the result in continuous
+geometry, independently of the supervisor's polygons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.automata import PositionerAutomaton, max_displacement_mm
+from models.focal_plane import FocalPlane
+from models.geometry import clearance, joint_speeds_deg_s
+
+__all__ = ["Plan", "PlanReplay", "replay_plan", "timed_plan"]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Per positioner, timed waypoints ``(t_s, alpha_deg, beta_deg)``: it moves linearly
+    between consecutive knots and stands still where two knots share a pose.
+
+    ``lower_bound_s`` is the longest solo move: the most time any one positioner spends
+    moving, which no plan of the same moves can beat.
+    """
+
+    knots: dict
+    duration_s: float
+    lower_bound_s: float
+    sequential_s: float
+
+    def poses_at(self, t: float) -> dict:
+        """Each positioner's pose at time ``t`` (clamped to the plan)."""
+        out = {}
+        for i, knots in self.knots.items():
+            times = knots[:, 0]
+            out[i] = np.array([np.interp(t, times, knots[:, 1]),
+                               np.interp(t, times, knots[:, 2])])
+        return out
+
+    @property
+    def ratio(self) -> float:
+        """Duration over the lower bound (1.0 is as short as the moves allow)."""
+        return self.duration_s / self.lower_bound_s if self.lower_bound_s > 0 else 1.0
+
+
+def _move_seconds(spec, a: np.ndarray, b: np.ndarray) -> float:
+    return float((np.abs(np.asarray(b) - np.asarray(a)) / joint_speeds_deg_s(spec)).max())
+
+
+def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> Plan:
+    """The concurrent plan of an accepted event string (see the module docstring).
+
+    ``conflicts`` are the positioner pairs with a collision constraint (their order is kept);
+    ``automata`` give each event its positioner, move and poses.
+
+    Examples
+    --------
+    >>> from models.focal_plane import hex_focal_plane
+    >>> from models.automata import positioner_automaton
+    >>> plane = hex_focal_plane(7)
+    >>> automata = {i: positioner_automaton(plane, i, (40.0, -120.0), 30.0) for i in (1, 4)}
+    >>> events = ["fwd_1", "arrive_1", "fwd_1", "arrive_1", "fwd_4", "arrive_4", "fwd_4",
+    ...           "arrive_4"]
+    >>> plan = timed_plan(events, automata, conflicts=[])      # no constraint: both at once
+    >>> round(plan.duration_s, 3), round(plan.sequential_s, 3)
+    (0.5, 1.0)
+    """
+    owner = {e: i for i, a in automata.items() for e in a.automaton.events}
+    neighbours: dict[int, set] = {i: set() for i in automata}
+    for i, j in conflicts:
+        if i in neighbours and j in neighbours:
+            neighbours[i].add(j)
+            neighbours[j].add(i)
+    state = {i: a.home_state for i, a in automata.items()}
+    free_at = dict.fromkeys(automata, 0.0)       # when the positioner's current move ends
+    last = dict.fromkeys(automata, 0.0)          # time of its latest event
+    knots = {i: [(0.0, *a.waypoints[a.state_region[a.home_state]])] for i, a in automata.items()}
+    moving = dict.fromkeys(automata, 0.0)
+    sequential = 0.0
+    for k, event in enumerate(events):
+        if event not in owner:
+            raise ValueError(f"event {k} {event!r} belongs to no positioner of the plan")
+        i = owner[event]
+        a = automata[i]
+        automaton = a.automaton
+        row = slice(automaton.offsets[state[i]], automaton.offsets[state[i] + 1])
+        found = np.flatnonzero(automaton.event[row] == automaton.event_index(event))
+        if found.size == 0:
+            raise ValueError(f"event {k} {event!r} is not possible for positioner {i} in "
+                             f"state {state[i]}")
+        state[i] = int(automaton.dst[row][found[0]])
+        move = a.move_of_state[state[i]]
+        if move[0] >= 0:                          # a move starts
+            start = max([free_at[i]] + [last[j] for j in neighbours[i]])
+            seconds = _move_seconds(a.spec, a.waypoints[move[0]], a.waypoints[move[1]])
+            knots[i].append((start, *a.waypoints[move[0]]))
+            knots[i].append((start + seconds, *a.waypoints[move[1]]))
+            free_at[i] = start + seconds
+            last[i] = start
+            moving[i] += seconds
+            sequential += seconds
+        else:                                     # the move completes
+            last[i] = free_at[i]
+    duration = max(free_at.values(), default=0.0)
+    arrays = {i: _knots(k, duration) for i, k in knots.items()}
+    return Plan(arrays, duration, max(moving.values(), default=0.0), sequential)
+
+
+def _knots(knots: list, duration: float) -> np.ndarray:
+    array = np.array(knots + [(duration, *knots[-1][1:])], dtype=float)
+    keep = np.concatenate([[True], np.diff(array[:, 0]) > 0]) | \
+        np.concatenate([[True], np.abs(np.diff(array[:, 1:], axis=0)).max(axis=1) > 0])
+    return array[keep]
+
+
+@dataclass(frozen=True)
+class PlanReplay:
+    """What :func:`replay_plan` saw: the smallest clearance (mm) and the time, pair and
+    clearance of every sample where two arms came closer than ``2 * safety_mm``."""
+
+    min_clearance_mm: float
+    collisions: list
+    samples: int
+    at_target: bool
+
+
+def replay_plan(focal_plane: FocalPlane, plan: Plan, target_poses=None,
+                step_mm: float = 0.05) -> PlanReplay:
+    """Execute a plan in continuous geometry: every neighbour pair at times close enough that
+    no arm point moves more than ``step_mm`` between samples, by the exact capsule
+    clearance (free positioners at home). ``target_poses`` (all positioners) checks that
+    every planned positioner ends there."""
+    spec = focal_plane.spec
+    pairs = focal_plane.neighbours
+    planned = np.zeros(focal_plane.n_positioners, dtype=bool)
+    planned[list(plan.knots)] = True
+    pairs = pairs[planned[pairs[:, 0]] | planned[pairs[:, 1]]] if pairs.size else pairs
+    fastest = max_displacement_mm(spec, joint_speeds_deg_s(spec))   # mm per second at most
+    count = max(2, math.ceil(plan.duration_s * fastest / step_mm) + 1)
+    times = np.linspace(0.0, plan.duration_s, count)
+    poses = np.repeat(np.asarray(focal_plane.home_poses, dtype=float)[None], count, axis=0)
+    for i, knots in plan.knots.items():
+        poses[:, i, 0] = np.interp(times, knots[:, 0], knots[:, 1])
+        poses[:, i, 1] = np.interp(times, knots[:, 0], knots[:, 2])
+    minimum, collisions = math.inf, []
+    centers = focal_plane.centers
+    if pairs.size:
+        for lo in range(0, count, 256):
+            chunk = poses[lo:lo + 256]
+            gap = clearance(spec, centers[pairs[:, 0]], chunk[:, pairs[:, 0]],
+                            centers[pairs[:, 1]], chunk[:, pairs[:, 1]])
+            minimum = min(minimum, float(gap.min()))
+            for s, p in zip(*np.nonzero(gap < 2 * spec.safety_mm)):
+                collisions.append((float(times[lo + s]), int(pairs[p, 0]), int(pairs[p, 1]),
+                                   float(gap[s, p])))
+    at_target = True
+    if target_poses is not None:
+        goal = np.asarray(target_poses, dtype=float)
+        at_target = all(np.abs(poses[-1, i] - goal[i]).max() < 1e-9 for i in plan.knots)
+    return PlanReplay(minimum, collisions, count, at_target)
