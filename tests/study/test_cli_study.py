@@ -95,6 +95,15 @@ def test_states_on_clear_fields_reports_assigned_and_kept(tmp_path):
     assert {"assigned_median", "coordinated_median"} <= set(rows[0])
 
 
+def test_states_with_the_route_model_records_every_scenario(tmp_path):
+    out = tmp_path / "routes"
+    fibersct("states", "--populations", 2, 3, "--scenarios", 2, "--assigners", "optimal",
+             "--model", "routes", "--jobs", 1, "--out", out)
+    records = read_results(out)
+    assert len(records) == 4 and all(r["status"] in ("ok", "empty") for r in records)
+    assert json.loads((out / "config.json").read_text())["model"] == "routes"
+
+
 def test_assign_names_a_bad_option_of_the_exact_assigner(tmp_path):
     empty = tmp_path / "empty.csv"
     empty.write_text("x_mm,y_mm\n")

@@ -1,0 +1,146 @@
+"""The route model against the path model on clear, fully assigned planes; plans from both.
+
+For each size and seed: every positioner gets a random target with no two final poses
+colliding (``assignment.scenarios.fully_assigned``), and for each positioner model (``path``:
+one joint line; ``routes``: the line, alpha first, beta first) the coordination supervisor is
+synthesized (``engine="auto"``, pair check on) in a child process with a wall-time budget.
+A row has the status, the exact states, the seconds, the blocking pair when empty, and for a
+supervisor its concurrent plan (``result.plan()``): duration, the longest solo move (the lower
+bound), their ratio, the sequential duration and the collisions of its continuous replay.
+Beside them, the reverse hybrid planner on the same plane: how many it brings to their
+targets and its plan length.
+
+Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 50`` (about 5 minutes here) or
+``--sizes 19 --seeds 10 --budget 120``; ``--markdown FILE`` saves the table and summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import platform
+import statistics
+import sys
+import time
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from assignment.scenarios import fully_assigned  # noqa: E402
+from models import hex_focal_plane  # noqa: E402
+from models.coordination import coordination_supervisor  # noqa: E402
+from models.hybrid import simulate  # noqa: E402
+from models.plans import replay_plan  # noqa: E402
+
+MODELS = ("path", "routes")
+
+
+def _case(n: int, seed: int, model: str, resolution: float, queue) -> None:
+    plane = hex_focal_plane(n)
+    _, a = fully_assigned(plane, seed=seed)
+    started = time.perf_counter()
+    result = coordination_supervisor(plane, a, resolution_deg=resolution, model=model,
+                                     engine="auto")
+    row = dict(status=result.status, states=result.states,
+               seconds=time.perf_counter() - started, reason=result.reason)
+    if result.status == "ok":
+        plan = result.plan()
+        replay = replay_plan(plane, plan, a.poses)
+        row.update(duration=plan.duration_s, bound=plan.lower_bound_s, ratio=plan.ratio,
+                   sequential=plan.sequential_s, collisions=len(replay.collisions),
+                   at_target=replay.at_target)
+    queue.put(row)
+
+
+def run_case(n, seed, model, resolution, budget) -> dict:
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    child = context.Process(target=_case, args=(n, seed, model, resolution, queue))
+    started = time.perf_counter()
+    child.start()
+    child.join(budget)
+    if child.is_alive():
+        child.kill()
+        child.join()
+        return dict(status="timeout", states=0, seconds=time.perf_counter() - started,
+                    reason=f"over the {budget:g} s budget")
+    return queue.get() if not queue.empty() else dict(status="failed", states=0,
+                                                      seconds=0.0, reason="no result")
+
+
+def hybrid_row(n, seed) -> dict:
+    plane = hex_focal_plane(n)
+    _, a = fully_assigned(plane, seed=seed)
+    result = simulate(plane, a, t_max=30.0, seed=seed, direction="reverse")
+    return dict(converged=int(np.count_nonzero(result.converged)), n=a.n_assigned,
+                plan_s=result.time_s, collisions=result.collisions)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[7])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--resolution", type=float, default=15.0)
+    parser.add_argument("--budget", type=float, default=120.0,
+                        help="wall seconds per synthesis (default 120)")
+    parser.add_argument("--markdown", type=Path)
+    args = parser.parse_args(argv)
+    header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
+              f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per synthesis")
+    lines = [header, "", "| n | seed | model | status | states | seconds | plan s | bound s | "
+             "ratio | sequential s | replay collisions | reason |",
+             "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    print("\n".join(lines), flush=True)
+    rows, hybrid = [], []
+    for n in args.sizes:
+        for seed in range(args.seeds):
+            h = hybrid_row(n, seed)
+            hybrid.append(dict(n_pos=n, seed=seed, **h))
+            for model in MODELS:
+                r = run_case(n, seed, model, args.resolution, args.budget)
+                rows.append(dict(n=n, seed=seed, model=model, **r, hybrid_complete=(
+                    h["converged"] == h["n"])))
+                cells = [f"{r[k]:.2f}" if k in r else "—" for k in
+                         ("duration", "bound", "ratio", "sequential")]
+                lines.append(f"| {n} | {seed} | {model} | {r['status']} | "
+                             f"{float(r['states']):.3g} | {r['seconds']:.1f} | "
+                             + " | ".join(cells) + f" | {r.get('collisions', '—')} | "
+                             f"{r['reason'][:80]} |")
+                print(lines[-1], flush=True)
+    lines += ["", "| n | model | seeds | ok | empty | timeout | seconds median | plan ratio "
+              "median (range) | ok where the reverse planner completes |",
+              "|---:|---|---:|---:|---:|---:|---:|---|---|"]
+    for n in args.sizes:
+        for model in MODELS:
+            mine = [r for r in rows if r["n"] == n and r["model"] == model]
+            ok = [r for r in mine if r["status"] == "ok"]
+            ratios = [r["ratio"] for r in ok]
+            complete = [r for r in mine if r["hybrid_complete"]]
+            ratio = (f"{statistics.median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f})"
+                     if ratios else "—")
+            lines.append(f"| {n} | {model} | {len(mine)} | {len(ok)} | "
+                         f"{sum(r['status'] == 'empty' for r in mine)} | "
+                         f"{sum(r['status'] in ('timeout', 'over_limit') for r in mine)} | "
+                         f"{statistics.median(r['seconds'] for r in mine):.1f} | {ratio} | "
+                         f"{sum(r['status'] == 'ok' for r in complete)} of {len(complete)} |")
+    mine = [h for h in hybrid]
+    lines.append("")
+    lines.append("Reverse hybrid planner on the same planes: "
+                 + "; ".join(f"{n} positioners: complete in "
+                             f"{sum(h['converged'] == h['n'] for h in mine if h['n_pos'] == n)}"
+                             f" of {sum(h['n_pos'] == n for h in mine)}, plan "
+                             f"{statistics.median(h['plan_s'] for h in mine if h['n_pos'] == n):.2f}"
+                             " s median, collisions "
+                             f"{sum(h['collisions'] for h in mine if h['n_pos'] == n)}"
+                             for n in args.sizes))
+    print("\n".join(lines[-(len(args.sizes) * len(MODELS) + 4):]))
+    if args.markdown:
+        args.markdown.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
