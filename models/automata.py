@@ -1,11 +1,11 @@
 """Positioner automata: a positioner's motion from home to its target as a discrete-event system.
 
-The "path" model (DESIGN §3): the joint-space straight line from the home pose to the target
+The "path" model: the joint-space straight line from the home pose to the target
 pose is cut into ``k`` equal steps (``k = ceil(max(|Δα|, |Δβ|) / resolution_deg)``), giving
 waypoints ``w_0 = home, …, w_k = target`` (a move shorter than the resolution is one step).
 Moves have two phases, so that controllability is
-real: at a waypoint the supervisor may start a move forward (``fwd_i``, DESIGN's ``go+``) or
-back (``back_i``, ``go-``), both controllable; the move then completes on its own
+real: at a waypoint the supervisor may start a move forward (``fwd_i``) or
+back (``back_i``), both controllable; the move then completes on its own
 (``arrive_i``, uncontrollable). A moving state occupies the region the arms sweep between its
 two waypoints. States: waypoint ``j`` is state ``j``; moving forward from ``j`` is state
 ``k + 1 + j``; moving back from ``j + 1`` is state ``2k + 1 + j``. Initial state: home;
