@@ -69,13 +69,14 @@ def collision_spec(focal_plane: FocalPlane, i: int, j: int, automaton_i: Positio
 
 
 def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
-                  static: np.ndarray | list[int]) -> np.ndarray:
-    """Boolean per state of ``automaton_i``: it collides with a static neighbour at home."""
+                  static: np.ndarray | list[int], poses=None) -> np.ndarray:
+    """Boolean per state of ``automaton_i``: it collides with a static neighbour standing at
+    home (or at ``poses[j]``, one pose per positioner of the plane, when given)."""
     static = np.asarray(static, dtype=np.int64)
     if static.size == 0:
         return np.zeros(automaton_i.automaton.n_states, dtype=bool)
     spec = focal_plane.spec
-    home = focal_plane.home_poses[static]
+    home = (focal_plane.home_poses if poses is None else np.asarray(poses, float))[static]
     arms = list(spec.colliding_arms)
     polygons = arm_polygons(spec, focal_plane.centers[static], home[:, 0], home[:, 1],
                             spec.safety_mm + POLYGON_TOLERANCE_MM)[:, arms].reshape(-1)
@@ -86,11 +87,11 @@ def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
 
 
 def obstacle_spec(focal_plane: FocalPlane, i: int, automaton_i: PositionerAutomaton,
-                  static: np.ndarray | list[int]) -> Automaton:
+                  static: np.ndarray | list[int], poses=None) -> Automaton:
     """Positioner ``i``'s automaton restricted to the states clear of the static positioners
-    ``static`` (unassigned neighbours at home), every state marked. Empty when the home state
-    itself collides (then no coordination exists)."""
-    blocked = obstacle_mask(focal_plane, automaton_i, static)
+    ``static`` (unassigned neighbours at home, or at ``poses``), every state marked. Empty
+    when the home state itself collides (then no coordination exists)."""
+    blocked = obstacle_mask(focal_plane, automaton_i, static, poses)
     kept = automaton_i.automaton.restrict(~blocked)
     return Automaton(kept.n_states, kept.events, kept.controllable, kept.src, kept.event,
                      kept.dst, np.ones(kept.n_states, dtype=bool), kept.init,

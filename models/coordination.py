@@ -190,7 +190,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
                             order: str = "rcm", pair_check: bool = True,
-                            routes=None) -> CoordinationResult:
+                            routes=None, still_poses=None) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
     Parameters
@@ -207,6 +207,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         ``model="routes"``: the routes of each positioner, ``{i: [waypoint sequences]}`` or a
         function ``(i, home_pose, target_pose) -> [waypoint sequences]``; positioners
         missing from a dict get :func:`~models.automata.default_routes`.
+    still_poses : array_like, optional
+        One pose per positioner of the plane: where the unassigned ones stand still (default
+        home). A plan for a few positioners while the others wait at their targets.
     max_states : int, optional
         Per component: past it the component is "over_limit" (never a MemoryError); the
         explicit engine's limit.
@@ -276,16 +279,16 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         static = [j for j in focal_plane.neighbours_of(i).tolist() if not is_assigned[j]]
         if not static:
             continue
-        blocked = obstacle_mask(focal_plane, automata[i], static)
+        blocked = obstacle_mask(focal_plane, automata[i], static, still_poses)
         if blocked[automata[i].target_state]:
-            hit = [j for j in static
-                   if obstacle_mask(focal_plane, automata[i], [j])[automata[i].target_state]]
+            hit = [j for j in static if obstacle_mask(focal_plane, automata[i], [j],
+                                                      still_poses)[automata[i].target_state]]
             reasons.append(f"target pose of positioner {i} collides with static neighbour "
-                           f"{hit[0]} (at home)")
+                           f"{hit[0]} ({'at home' if still_poses is None else 'standing'})")
         if blocked[automata[i].home_state]:
             reasons.append(f"home pose of positioner {i} collides with a static neighbour")
         if blocked.any():
-            obstacle_specs[i] = obstacle_spec(focal_plane, i, automata[i], static)
+            obstacle_specs[i] = obstacle_spec(focal_plane, i, automata[i], static, still_poses)
     conflicts = nx.Graph()
     conflicts.add_nodes_from(assigned)
     pair_masks: dict[tuple[int, int], np.ndarray] = {}

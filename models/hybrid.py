@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models.focal_plane import FocalPlane
+from models.placement import place_given_up
 from models.geometry import (
     arm_segments, clearance, collides, forward_kinematics, joint_speeds_deg_s,
     segments_clearance,
@@ -65,6 +66,8 @@ class HybridResult:
     trajectory: np.ndarray | None = field(default=None, repr=False)
     dropped: np.ndarray | None = None  # reverse plans: assigned positioners given up
     rounds: int = 1                    # reverse plans: runs made until every kept one got home
+    placed: np.ndarray | None = None   # reverse plans: given up, then placed after the plan
+    blocked: dict = field(default_factory=dict)  # reverse plans: left home -> blocking nbrs
 
 
 def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
@@ -192,12 +195,19 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         converged = keep.copy()
         # forward arrival = the plan's length minus the last time it stood at its target
         time_to_converge = np.where(converged, run.time_s - run.left_start_s, np.nan)
-        dropped = assigned & ~keep
-        final_poses = np.where(converged[:, None], target, home)
         trajectory = None
         if record:
             trajectory = np.array(run.trajectory[::-1])
             trajectory[0] = home     # the run ends within a micrometre of home: start there
+        placement = place_given_up(focal_plane, target, keep, assigned & ~keep, rank)
+        time_s, frames = _play_placement(placement, run.time_s, target, keep, home, dt,
+                                         time_to_converge, record)
+        converged = keep | placement.placed
+        if record and frames:
+            trajectory = np.concatenate([trajectory, np.array(frames)])
+        run = replace(run, time_s=time_s, steps=int(round(time_s / dt)))
+        dropped = assigned & ~converged
+        final_poses = np.where(converged[:, None], target, home)
     n_assigned = int(np.count_nonzero(assigned))
     return HybridResult(
         converged=converged,
@@ -205,7 +215,32 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         time_to_converge=time_to_converge, deadlocks=run.deadlocks,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
         steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory,
-        dropped=dropped, rounds=rounds)
+        dropped=dropped, rounds=rounds,
+        placed=placement.placed if direction == "reverse" else None,
+        blocked=placement.blocked if direction == "reverse" else {})
+
+
+def _play_placement(placement, start_s, target, keep, home, dt, time_to_converge, record):
+    """Append the placement's stages after the plan: their arrival times into
+    ``time_to_converge``, and (``record``) frames every ``dt`` with the others still.
+    Returns the plan's new length and the frames."""
+    poses = np.where(keep[:, None], target, home)
+    t0, frames = start_s, []
+    for members, knots in placement.stages:
+        length = max(float(k[-1, 0]) for k in knots.values())
+        for p in members:
+            time_to_converge[p] = t0 + float(knots[p][-1, 0])
+        if record:
+            for t in np.arange(1, int(np.ceil(length / dt - 1e-9)) + 1) * dt:
+                frame = poses.copy()
+                for p in members:
+                    k = knots[p]
+                    frame[p] = (np.interp(min(t, length), k[:, 0], k[:, 1]),
+                                np.interp(min(t, length), k[:, 0], k[:, 2]))
+                frames.append(frame)
+        poses[members] = target[members]
+        t0 += length
+    return t0, frames
 
 
 _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan starts exactly there

@@ -161,3 +161,20 @@ def test_unknown_options_are_value_errors(kwargs, message):
     a = Assignment.from_pairs(PAIR, Targets([[0.0, 20.0]]), [(0, 0)])
     with pytest.raises(ValueError, match=message):
         simulate(PAIR, a, **kwargs)
+
+
+@pytest.mark.parametrize("n, seed", [(19, 17), (37, 1)])
+def test_given_up_positioners_are_placed_after_the_plan_and_the_rest_reported(n, seed):
+    """Fields where the reverse field gives positioners up: placed afterwards (by a joint
+    search or a route supervisor among still neighbours), the plan still valid; what stays
+    home is named with its blocking neighbours."""
+    plane = hex_focal_plane(n)
+    field = random_targets(plane, n, seed=seed)
+    a = assign(plane, field, "optimal")
+    result = simulate(plane, a, t_max=6.0, seed=seed, direction="reverse", record=True)
+    assert result.placed.any() and result.collisions == 0
+    assert (result.converged == (a.assigned & ~result.dropped)).all()
+    assert set(result.blocked) == set(np.flatnonzero(result.dropped).tolist())
+    for p, blockers in result.blocked.items():
+        assert blockers and set(blockers) <= set(plane.neighbours_of(p).tolist())
+    _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
