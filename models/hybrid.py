@@ -114,7 +114,11 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         docs/hybrid.md). A positioner that does not get home is retried once with the top
         priority, then given up (it stays home and counts as not converged) and the plan is
         made again without it. Free positioners may be pushed aside but must be home again
-        when a round ends; one that is not stays fixed in the rounds after.
+        when a round ends; one that is not stays fixed in the rounds after. Final poses that
+        collide are not an error: the lower-ranked positioner of such a pair waits at home.
+        After the plan, the given-up positioners are placed among still neighbours where they
+        can be (``placed``); the rest are reported in ``blocked`` with their blocking
+        neighbours.
     approach : {"line", "fold"}, optional
         The attraction's path: ``"line"`` the straight joint-space line to the target (the
         navigation function of Makarem et al.); ``"fold"`` rotate alpha with the beta arm
@@ -131,8 +135,9 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     ------
     ValueError
         For ``dt <= 0``, ``t_max <= 0``, an assignment of another focal plane, an unknown
-        option value, arms that start in collision (coincident arms: the field is undefined
-        there) or a field that becomes non-finite: the message names the positioners.
+        option value, arms that start in collision (forward: the field is undefined there;
+        reverse: only positioners left home, such as coincident centres) or a field that
+        becomes non-finite: the message names the positioners.
 
     Examples
     --------
@@ -200,8 +205,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
             trajectory = np.array(run.trajectory[::-1])
             trajectory[0] = home     # the run ends within a micrometre of home: start there
         placement = place_given_up(focal_plane, target, keep, assigned & ~keep, rank)
-        time_s, frames = _play_placement(placement, run.time_s, target, keep, home, dt,
-                                         time_to_converge, record)
+        time_s, frames = _play_placement(focal_plane, placement, run.time_s, target, keep,
+                                         home, dt, tolerance_mm, time_to_converge, record)
         converged = keep | placement.placed
         if record and frames:
             trajectory = np.concatenate([trajectory, np.array(frames)])
@@ -220,26 +225,33 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         blocked=placement.blocked if direction == "reverse" else {})
 
 
-def _play_placement(placement, start_s, target, keep, home, dt, time_to_converge, record):
-    """Append the placement's stages after the plan: their arrival times into
-    ``time_to_converge``, and (``record``) frames every ``dt`` with the others still.
+def _play_placement(focal_plane, placement, start_s, target, keep, home, dt, tolerance_mm,
+                    time_to_converge, record):
+    """Append the placement's stages after the plan, each starting on a frame: the first
+    frame where each member's ferrule is within ``tolerance_mm`` of its target goes into
+    ``time_to_converge``, and (``record``) the frames every ``dt`` with the others still.
     Returns the plan's new length and the frames."""
+    spec, centers = focal_plane.spec, focal_plane.centers
     poses = np.where(keep[:, None], target, home)
     t0, frames = start_s, []
     for members, knots in placement.stages:
         length = max(float(k[-1, 0]) for k in knots.values())
+        count = max(1, int(np.ceil(length / dt - 1e-9)))
+        times = np.minimum(np.arange(1, count + 1) * dt, length)
+        stage = np.repeat(poses[None], count, axis=0)
         for p in members:
-            time_to_converge[p] = t0 + float(knots[p][-1, 0])
+            k = knots[p]
+            stage[:, p] = np.column_stack([np.interp(times, k[:, 0], k[:, 1]),
+                                           np.interp(times, k[:, 0], k[:, 2])])
+            _, ferrule = forward_kinematics(spec, centers[p], stage[:, p, 0], stage[:, p, 1])
+            _, goal = forward_kinematics(spec, centers[p], target[p, 0], target[p, 1])
+            there = np.hypot(*(ferrule - goal).T) <= tolerance_mm
+            time_to_converge[p] = t0 + (int(np.argmax(there)) + 1) * dt
+        stage[-1, members] = target[members]
         if record:
-            for t in np.arange(1, int(np.ceil(length / dt - 1e-9)) + 1) * dt:
-                frame = poses.copy()
-                for p in members:
-                    k = knots[p]
-                    frame[p] = (np.interp(min(t, length), k[:, 0], k[:, 1]),
-                                np.interp(min(t, length), k[:, 0], k[:, 2]))
-                frames.append(frame)
+            frames.extend(stage)
         poses[members] = target[members]
-        t0 += length
+        t0 += count * dt
     return t0, frames
 
 
@@ -252,7 +264,7 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
     spec, centers = focal_plane.spec, focal_plane.centers
     pairs = focal_plane.neighbours.reshape(-1, 2)
     i, j = pairs[:, 0], pairs[:, 1]
-    keep = assigned.copy()
+    keep = _plannable(focal_plane, home, target, assigned, rank)
     # precedence: a target pose that overlaps a neighbour's home must be left first
     blocks = np.zeros(len(pairs), dtype=bool), np.zeros(len(pairs), dtype=bool)
     if pairs.size:
@@ -308,6 +320,28 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
                 break
             keep &= ~worse
             give_up = worse
+
+
+def _plannable(focal_plane, home, target, assigned, rank) -> np.ndarray:
+    """The assigned positioners a reverse plan can start from: while two final poses collide
+    (or one collides with a neighbour left home), the lower-ranked assigned positioner of the
+    pair waits at home instead (it may be placed after the plan)."""
+    keep = assigned.copy()
+    pairs = focal_plane.neighbours.reshape(-1, 2)
+    if not pairs.size:
+        return keep
+    i, j = pairs[:, 0], pairs[:, 1]
+    while True:
+        poses = np.where(keep[:, None], target, home)
+        hit = collides(focal_plane.spec, focal_plane.centers[i], poses[i],
+                       focal_plane.centers[j], poses[j]) & (keep[i] | keep[j])
+        if not hit.any():
+            return keep
+        both = hit & keep[i] & keep[j]
+        lower = np.where(rank[i] < rank[j], i, j)
+        out = np.concatenate([lower[both], i[hit & keep[i] & ~keep[j]],
+                              j[hit & keep[j] & ~keep[i]]])
+        keep[np.unique(out)] = False
 
 
 @dataclass(frozen=True)

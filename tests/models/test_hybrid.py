@@ -178,3 +178,18 @@ def test_given_up_positioners_are_placed_after_the_plan_and_the_rest_reported(n,
     for p, blockers in result.blocked.items():
         assert blockers and set(blockers) <= set(plane.neighbours_of(p).tolist())
     _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(7, 37), st.integers(0, 10 ** 6))
+def test_reverse_planning_of_colliding_final_poses_plans_what_it_can(n, seed):
+    """The paper's protocol keeps colliding final poses: the reverse planner no longer
+    refuses them; what it cannot place is reported with its blocking neighbours."""
+    plane = hex_focal_plane(n)
+    field = random_targets(plane, n, seed=seed)
+    a = assign(plane, field, "oas", seed=seed)
+    result = simulate(plane, a, t_max=6.0, seed=seed, direction="reverse", record=True)
+    assert result.collisions == 0
+    assert (result.converged | result.dropped == a.assigned).all()
+    assert set(result.blocked) == set(np.flatnonzero(result.dropped).tolist())
+    _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
