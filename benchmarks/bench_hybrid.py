@@ -8,7 +8,9 @@ three modes (``direction:final-collisions``):
 - ``forward:keep`` — the paper's protocol: the assignment as it is, driven from home;
 - ``forward:resolve`` — the same after ``resolve_final_collisions`` (no final pose collides);
 - ``reverse:resolve`` — the resolved assignment, planned from the targets to home and played
-  backwards (``direction="reverse"``).
+  backwards (``direction="reverse"``);
+- ``reverse:keep`` — the assignment as it is, planned in reverse: colliding final pairs wait
+  at home and are placed after the plan where they can be.
 
 A row reports the assigner's and the coordinated positioner counts, wall time (all rounds of a
 reverse plan), positioner-steps per second (of the plan that is kept), convergence over the
@@ -44,7 +46,7 @@ HEADER = ("| positioners | seed | assigner | mode | assigned | coordinated | wal
           "| rounds | plan s |\n"
           "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 
-MODES = ("forward:keep", "forward:resolve", "reverse:resolve")
+MODES = ("forward:keep", "forward:resolve", "reverse:resolve", "reverse:keep")
 """direction:final-collision handling, as ``fibersct hybrid --direction/--final-collisions``."""
 
 
@@ -53,8 +55,9 @@ def main(argv=None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=None,
                         help="numbers of positioners (default 7 37 116 487)")
     parser.add_argument("--assigners", nargs="+", default=["oas", "random"])
-    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES,
-                        help="direction:final-collisions (default all three)")
+    parser.add_argument("--modes", nargs="+", default=list(MODES[:3]), choices=MODES,
+                        help="direction:final-collisions (default forward:keep "
+                             "forward:resolve reverse:resolve)")
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--seeds", type=int, default=1,
