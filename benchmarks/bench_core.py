@@ -171,7 +171,7 @@ def run(args) -> list[dict]:
                     history["minimize"] = (t_peer, ours_sup.n_states)
                 rows.append(row)
                 print(format_row(row), flush=True)
-            del ours_sup, theirs_sup
+            ours_sup = theirs_sup = None   # free the supervisors before the next size
     return rows
 
 
