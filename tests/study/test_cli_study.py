@@ -104,6 +104,17 @@ def test_states_with_the_route_model_records_every_scenario(tmp_path):
     assert json.loads((out / "config.json").read_text())["model"] == "routes"
 
 
+def test_reverse_hybrid_of_the_assignment_as_it_is_runs(tmp_path):
+    """The paper's protocol keeps colliding final poses; reverse planning used to refuse
+    them with a ValueError on its first task."""
+    out = tmp_path / "reverse_keep"
+    fibersct("hybrid", "--populations", 19, "--scenarios", 1, "--assigners", "oas",
+             "--direction", "reverse", "--t-max", 6, "--jobs", 1, "--out", out)
+    (record,) = read_results(out)
+    assert record["coordinated"] == record["assigned"] and record["collisions"] == 0
+    assert record["converged"] + record["given_up"] == record["assigned"]
+
+
 def test_assign_names_a_bad_option_of_the_exact_assigner(tmp_path):
     empty = tmp_path / "empty.csv"
     empty.write_text("x_mm,y_mm\n")
