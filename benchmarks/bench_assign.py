@@ -37,9 +37,11 @@ from assignment import (  # noqa: E402
     ASSIGNERS, assign, assignment_metrics, final_pose_collisions, resolve_final_collisions,
 )
 from assignment.packing import SOLVERS  # noqa: E402
-from models import clustered_targets, hex_focal_plane, random_targets  # noqa: E402
+from fibersct.scenarios import FIELDS  # noqa: E402
+from models import hex_focal_plane, random_targets  # noqa: E402
 
-FIELDS = {"uniform": random_targets, "clustered": clustered_targets}
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from child import in_child  # noqa: E402
 
 VARIANTS = {name: (name, {}) for name in ASSIGNERS}
 VARIANTS["oas:exact"] = ("oas", {"criterion": "exact"})   # eq. MD kept incrementally, O(n·k)
@@ -105,8 +107,7 @@ def growth(rows, method) -> float | None:
     return float(np.polyfit(n, t, 1)[0])
 
 
-def _solve_in_child(n: int, per: float, field_kind: str, seed: int, solver: str,
-                    queue) -> None:
+def _solve_in_child(n: int, per: float, field_kind: str, seed: int, solver: str) -> dict:
     """One exact assignment in this (fresh) process: its seconds, record and peak RSS."""
     import resource
 
@@ -118,26 +119,13 @@ def _solve_in_child(n: int, per: float, field_kind: str, seed: int, solver: str,
     started = time.perf_counter()
     a = assign(plane, field, "optimal", solver=solver, reachability=table)
     seconds = time.perf_counter() - started
-    queue.put(dict(seconds=seconds, key=_key(field, a), record=a.options,
-                   clear=final_pose_collisions(plane, a).shape[0] == 0,
-                   peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
+    return dict(seconds=seconds, key=_key(field, a), record=a.options,
+                clear=final_pose_collisions(plane, a).shape[0] == 0,
+                peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
 
 
 def _key(field, a) -> tuple[int, int]:
     return int(field.priority[a.target_of[a.assigned]].sum()), a.n_assigned
-
-
-def _solve(n, per, field_kind, seed, solver) -> dict:
-    import multiprocessing
-
-    context = multiprocessing.get_context("spawn")
-    queue = context.Queue()
-    child = context.Process(target=_solve_in_child, args=(n, per, field_kind, seed, solver,
-                                                          queue))
-    child.start()
-    out = queue.get()
-    child.join()
-    return out
 
 
 def clear_rows(sizes, pers, field_kind, seeds, solvers):
@@ -154,7 +142,8 @@ def clear_rows(sizes, pers, field_kind, seeds, solvers):
             for seed in seeds:
                 plane = hex_focal_plane(n)
                 field = FIELDS[field_kind](plane, max(1, round(per * n)), seed=seed)
-                solved = {s: _solve(n, per, field_kind, seed, s) for s in solvers}
+                solved = {s: in_child(_solve_in_child, n, per, field_kind, seed, s)
+                          for s in solvers}
                 repaired = {m: _key(field, resolve_final_collisions(
                     plane, field, assign(plane, field, m, seed=seed), seed=seed))
                     for m in others}

@@ -17,7 +17,6 @@ Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 50`` (about 5 minutes
 from __future__ import annotations
 
 import argparse
-import multiprocessing
 import platform
 import statistics
 import sys
@@ -35,10 +34,13 @@ from models.coordination import coordination_supervisor  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 from models.plans import replay_plan  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from child import in_child  # noqa: E402
+
 MODELS = ("path", "routes")
 
 
-def _case(n: int, seed: int, model: str, resolution: float, queue) -> None:
+def _case(n: int, seed: int, model: str, resolution: float) -> dict:
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
     started = time.perf_counter()
@@ -52,23 +54,19 @@ def _case(n: int, seed: int, model: str, resolution: float, queue) -> None:
         row.update(duration=plan.duration_s, bound=plan.lower_bound_s, ratio=plan.ratio,
                    sequential=plan.sequential_s, collisions=len(replay.collisions),
                    at_target=replay.at_target)
-    queue.put(row)
+    return row
 
 
 def run_case(n, seed, model, resolution, budget) -> dict:
-    context = multiprocessing.get_context("spawn")
-    queue = context.Queue()
-    child = context.Process(target=_case, args=(n, seed, model, resolution, queue))
     started = time.perf_counter()
-    child.start()
-    child.join(budget)
-    if child.is_alive():
-        child.kill()
-        child.join()
-        return dict(status="timeout", states=0, seconds=time.perf_counter() - started,
+    row = in_child(_case, n, seed, model, resolution, budget_s=budget)
+    seconds = time.perf_counter() - started
+    if row is None and seconds >= budget:
+        return dict(status="timeout", states=0, seconds=seconds,
                     reason=f"over the {budget:g} s budget")
-    return queue.get() if not queue.empty() else dict(status="failed", states=0,
-                                                      seconds=0.0, reason="no result")
+    if row is None:
+        return dict(status="failed", states=0, seconds=seconds, reason="no result")
+    return row
 
 
 def hybrid_row(n, seed) -> dict:
