@@ -11,7 +11,7 @@ the independent components of the option-conflict graph.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -22,12 +22,18 @@ from models.focal_plane import PARITY_MINUS, PARITY_PLUS, FocalPlane, Reachabili
 from models.geometry import collides
 from models.targets import Targets
 
-__all__ = ["PARITIES", "Component", "Options", "conflict_structure", "on_home_side",
-           "reachable_options"]
+__all__ = ["PARITIES", "Component", "Options", "check_parities", "conflict_structure",
+           "on_home_side", "reachable_options"]
 
 PARITIES = ("home_side", "any")
 """Which elbow signs a final pose may take: only poses on the home pose's side of beta = 0
 (``home_side``), or both (``any``)."""
+
+def check_parities(parities: str) -> None:
+    """ValueError naming a parity mode that is not one of :data:`PARITIES`."""
+    if parities not in PARITIES:
+        raise ValueError(f"parities must be one of {list(PARITIES)}, got {parities!r}")
+
 
 _CHUNK = 200_000
 """Pose pairs per batch of collision tests (bounds the temporary arrays to a few hundred MB)."""
@@ -51,6 +57,10 @@ class Options:
     @property
     def size(self) -> int:
         return int(self.positioner.size)
+
+    def take(self, keep: np.ndarray) -> "Options":
+        """The options selected by a boolean mask or an index array."""
+        return Options(*(getattr(self, f.name)[keep] for f in fields(self)))
 
     @classmethod
     def build(cls, focal_plane: FocalPlane, targets: Targets, positioner, target, sign,
@@ -86,8 +96,7 @@ def reachable_options(focal_plane: FocalPlane, targets: Targets, table: Reachabi
     With ``parities="home_side"`` only poses on the home side of beta = 0 are kept (see
     :func:`~assignment.feasibility.resolve_final_collisions` for why).
     """
-    if parities not in PARITIES:
-        raise ValueError(f"parities must be one of {list(PARITIES)}, got {parities!r}")
+    check_parities(parities)
     pair = np.arange(table.n_pairs)
     positioner = table.positioner.astype(np.int64)
     target = table.target.astype(np.int64)
@@ -100,9 +109,7 @@ def reachable_options(focal_plane: FocalPlane, targets: Targets, table: Reachabi
                             preferred[index])
     if parities == "any":
         return options
-    keep = on_home_side(focal_plane, options.positioner, options.pose)
-    return Options(*(getattr(options, f)[keep] for f in
-                     ("positioner", "target", "sign", "pose", "travel_mm", "preferred")))
+    return options.take(on_home_side(focal_plane, options.positioner, options.pose))
 
 
 @dataclass(frozen=True)
@@ -173,8 +180,7 @@ def conflict_structure(focal_plane: FocalPlane, options: Options
     need_a, need_j = owner[parked], other[parked]
     # each need (a, j) is met by an option of j that does not collide with a
     h, support = _members(need_j, offsets)
-    key = np.sort(conflict_a * max(m, 1) + conflict_b)
-    clash = np.isin(need_a[h] * max(m, 1) + support, key, assume_unique=False)
+    clash = np.isin(need_a[h] * max(m, 1) + support, conflict_a * max(m, 1) + conflict_b)
     h, support = h[~clash], support[~clash]
     alive = np.ones(m, dtype=bool)
     while True:                                   # drop options whose needs cannot be met

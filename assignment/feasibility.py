@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from assignment.conflicts import PARITIES, Options, on_home_side
+from assignment.conflicts import PARITIES, Options, check_parities, on_home_side
 from assignment.optimal import DEFAULT_SOLVER, DEFAULT_TIME_LIMIT_S, best_options
 from assignment.result import Assignment, target_poses
 from models.focal_plane import FocalPlane
@@ -61,8 +61,7 @@ def resolve_final_collisions(focal_plane: FocalPlane, targets: Targets,
     if assignment.target_of.shape != (n,):
         raise ValueError(f"the assignment has {assignment.target_of.size} positioners, the "
                          f"focal plane {n}: an assignment of another focal plane")
-    if parities not in PARITIES:
-        raise ValueError(f"parities must be one of {list(PARITIES)}, got {parities!r}")
+    check_parities(parities)
     options = _repair_options(focal_plane, targets, assignment, parities)
     chosen, record = best_options(focal_plane, targets, options, solver=solver,
                                   time_limit_s=time_limit_s)

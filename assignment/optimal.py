@@ -15,10 +15,13 @@ import time
 
 import numpy as np
 
-from assignment.conflicts import PARITIES, Options, conflict_structure, reachable_options
-from assignment.packing import SOLVERS, Packing, solve
+from assignment.conflicts import (
+    Options, check_parities, conflict_structure, reachable_options,
+)
+from assignment.packing import Packing, check_solver, solve
 from assignment.result import Assignment
 from models.focal_plane import FocalPlane, Reachability
+from models.geometry import reachable
 from models.targets import Targets
 
 __all__ = ["DEFAULT_SOLVER", "DEFAULT_TIME_LIMIT_S", "best_options", "optimal"]
@@ -77,9 +80,7 @@ def optimal(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     """
     if len(targets) == 0:
         raise ValueError("optimal: the target field is empty; there is nothing to assign")
-    if parities not in PARITIES:
-        raise ValueError(f"optimal: parities must be one of {list(PARITIES)}, got "
-                         f"{parities!r}")
+    check_parities(parities)
     table = reachability if reachability is not None else focal_plane.reachability(targets)
     _check_table(focal_plane, targets, table)
     options = reachable_options(focal_plane, targets, table, parities)
@@ -98,12 +99,12 @@ def _check_table(focal_plane: FocalPlane, targets: Targets, table: Reachability)
                          f"positioners and {table.n_targets} targets, the problem of "
                          f"{focal_plane.n_positioners} and {len(targets)}")
     if table.n_pairs:
-        fresh = focal_plane.reachability(targets)
-        known = set(zip(fresh.positioner.tolist(), fresh.target.tolist()))
-        for p, t in zip(table.positioner.tolist(), table.target.tolist()):
-            if (p, t) not in known:
-                raise ValueError(f"optimal: the reachability table lists pair ({p}, {t}), "
-                                 f"but target {t} is not reachable by positioner {p}")
+        flags = reachable(focal_plane.spec, focal_plane.centers[table.positioner],
+                          targets.xy[table.target])
+        for k in np.flatnonzero(flags == 0)[:1].tolist():
+            p, t = int(table.positioner[k]), int(table.target[k])
+            raise ValueError(f"optimal: the reachability table lists pair ({p}, {t}), "
+                             f"but target {t} is not reachable by positioner {p}")
 
 
 def best_options(focal_plane: FocalPlane, targets: Targets, options: Options, *,
@@ -117,10 +118,7 @@ def best_options(focal_plane: FocalPlane, targets: Targets, options: Options, *,
     below one priority unit, so one integer objective orders the first two goals exactly; the
     travel is a second stage among the maximizers.
     """
-    if solver not in SOLVERS:
-        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
-    if not time_limit_s > 0:
-        raise ValueError(f"the time limit must be positive seconds, got {time_limit_s!r}")
+    check_solver(solver, time_limit_s)      # also when no component reaches the solver
     started = time.perf_counter()
     _, components = conflict_structure(focal_plane, options)
     setup = time.perf_counter() - started

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SOLVERS", "Packing", "PackingSolution", "solve"]
+__all__ = ["SOLVERS", "Packing", "PackingSolution", "check_solver", "solve"]
 
 SOLVERS = ("highs", "cpsat")
 """The backends: HiGHS (``scipy.optimize.milp``) and OR-Tools CP-SAT (the extra
@@ -67,6 +67,14 @@ class PackingSolution:
         return self.value == self.bound
 
 
+def check_solver(solver: str, time_limit_s: float) -> None:
+    """ValueError naming an unknown backend or a time limit that is not positive."""
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+    if not time_limit_s > 0:
+        raise ValueError(f"the time limit must be positive seconds, got {time_limit_s!r}")
+
+
 def solve(problem: Packing, *, solver: str = "highs", time_limit_s: float = 10.0
           ) -> PackingSolution:
     """Solve ``problem``: first objective, then second, each stage within ``time_limit_s``.
@@ -81,10 +89,7 @@ def solve(problem: Packing, *, solver: str = "highs", time_limit_s: float = 10.0
     >>> s.x.tolist(), s.value, s.optimal
     ([1, 0, 1], 4, True)
     """
-    if solver not in SOLVERS:
-        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
-    if not time_limit_s > 0:
-        raise ValueError(f"the time limit must be positive seconds, got {time_limit_s!r}")
+    check_solver(solver, time_limit_s)
     started = time.perf_counter()
     run = _cpsat if solver == "cpsat" else _highs
     x, bound, _ = run(problem, time_limit_s, None)

@@ -8,7 +8,7 @@ from typing import Iterable
 import numpy as np
 
 from models.focal_plane import FocalPlane
-from models.geometry import inverse_kinematics, joint_speeds_deg_s
+from models.geometry import inverse_kinematics, move_seconds
 from models.targets import Targets
 
 __all__ = ["Assignment", "default_parity", "target_poses"]
@@ -40,13 +40,12 @@ def default_parity(focal_plane: FocalPlane, targets: Targets, positioner, target
     positioner = np.asarray(positioner, dtype=np.int64)
     target = np.asarray(target, dtype=np.int64)
     parities = np.asarray(parities, dtype=np.int64)
-    speed = joint_speeds_deg_s(focal_plane.spec)
     home = focal_plane.home_poses[positioner] if positioner.size else np.zeros((0, 2))
     times = []
     for sign, flag in ((-1, 2), (1, 1)):
         pose = target_poses(focal_plane, targets, positioner, target, np.full(positioner.size,
                                                                               sign))
-        seconds = (np.abs(pose - home) / speed).max(axis=1)
+        seconds = move_seconds(focal_plane.spec, home, pose)
         times.append(np.where((parities & flag) > 0, seconds, np.inf))
     return np.where(times[1] < times[0], 1, -1).astype(np.int8)
 

@@ -9,7 +9,7 @@ import numpy as np
 from assignment.ordering import tie_ranks
 from assignment.result import Assignment, target_poses
 from models.focal_plane import FocalPlane, Reachability
-from models.geometry import collides, joint_speeds_deg_s
+from models.geometry import collides, move_seconds
 from models.targets import Targets
 
 __all__ = ["target_based"]
@@ -41,7 +41,6 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     table = reachability if reachability is not None else focal_plane.reachability(targets)
     spec, centers = focal_plane.spec, focal_plane.centers
     n, m = focal_plane.n_positioners, len(targets)
-    speed = joint_speeds_deg_s(spec)
     rank = tie_ranks(m, rng)
     free = np.ones(n, dtype=bool)
     done = np.zeros(m, dtype=bool)
@@ -81,7 +80,7 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
             clear[owner[hit]] = False
         if not clear.any():
             continue
-        seconds = (np.abs(pose - focal_plane.home_poses[option_p]) / speed).max(axis=1)
+        seconds = move_seconds(spec, focal_plane.home_poses[option_p], pose)
         order = np.lexsort((option_sign, option_p, seconds, ~clear))
         o = int(order[0])
         p = int(option_p[o])

@@ -172,6 +172,15 @@ class PositionerAutomaton:
         return self.waypoints[region] if region < self.waypoints.shape[0] else None
 
 
+def _outside_limits(spec: PositionerSpec, pose) -> tuple[str, float, float, float] | None:
+    """The first joint of ``pose`` outside its limits (``joint, value, low, high``), or None."""
+    for value, (low, high), joint in ((pose[0], spec.alpha_limits_deg, "alpha"),
+                                      (pose[1], spec.beta_limits_deg, "beta")):
+        if not low - _SAME_POSE_DEG <= value <= high + _SAME_POSE_DEG:
+            return joint, float(value), low, high
+    return None
+
+
 def _validate(focal_plane: FocalPlane, i: int, target_pose, resolution_deg: float,
               model: str) -> np.ndarray:
     if model not in MODELS:
@@ -192,11 +201,11 @@ def _validate(focal_plane: FocalPlane, i: int, target_pose, resolution_deg: floa
     if target.size != 2 or not np.isfinite(target).all():
         raise ValueError(f"positioner {i}: target pose must be finite (alpha_deg, beta_deg), "
                          f"got {target_pose!r}")
-    for value, (low, high), joint in ((target[0], spec.alpha_limits_deg, "alpha"),
-                                      (target[1], spec.beta_limits_deg, "beta")):
-        if not low - 1e-9 <= value <= high + 1e-9:
-            raise ValueError(f"positioner {i}: target {joint} {value:.3f}° is outside the "
-                             f"joint limits [{low}, {high}] (unreachable target)")
+    outside = _outside_limits(spec, target)
+    if outside:
+        joint, value, low, high = outside
+        raise ValueError(f"positioner {i}: target {joint} {value:.3f}° is outside the "
+                         f"joint limits [{low}, {high}] (unreachable target)")
     return target
 
 
@@ -305,12 +314,12 @@ def _check_routes(spec: PositionerSpec, i: int, home, target, routes) -> list[np
         if np.abs(points[-1] - target).max() > _SAME_POSE_DEG:
             raise ValueError(f"positioner {i}, route {r}: ends at {points[-1].tolist()}, not "
                              f"at the target pose {target.tolist()}")
-        for k, (a, b) in enumerate(points):
-            for value, (low, high), joint in ((a, spec.alpha_limits_deg, "alpha"),
-                                              (b, spec.beta_limits_deg, "beta")):
-                if not low - _SAME_POSE_DEG <= value <= high + _SAME_POSE_DEG:
-                    raise ValueError(f"positioner {i}, route {r}: waypoint {k} has {joint} "
-                                     f"{value:.3f}°, outside the joint limits [{low}, {high}]")
+        for k, pose in enumerate(points):
+            outside = _outside_limits(spec, pose)
+            if outside:
+                joint, value, low, high = outside
+                raise ValueError(f"positioner {i}, route {r}: waypoint {k} has {joint} "
+                                 f"{value:.3f}°, outside the joint limits [{low}, {high}]")
         keep = np.concatenate([[True], np.abs(np.diff(points, axis=0)).max(axis=1)
                                > _SAME_POSE_DEG])
         points = points[keep]

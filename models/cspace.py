@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from models.automata import max_displacement_mm, sweep_samples
 from models.focal_plane import FocalPlane
-from models.geometry import arm_segments, joint_speeds_deg_s, segments_clearance
+from models.geometry import arm_segments, move_seconds, segments_clearance
 
 __all__ = ["DEFAULT_STEP_DEG", "cell_margin_mm", "path_among_still"]
 
@@ -75,21 +75,21 @@ def path_among_still(focal_plane: FocalPlane, p: int, start, goal, poses,
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     others = focal_plane.neighbours_of(p)
     other_poses = np.asarray(poses, dtype=float)[others]
+    if np.abs(goal - start).max() < 1e-12:      # the cheap answers before the grid
+        return np.array([start, goal])
+    if _segment_clear(focal_plane, p, start, goal, others, other_poses):
+        return np.array([start, goal])
     (a0, a1), (b0, b1) = spec.alpha_limits_deg, spec.beta_limits_deg
     alphas = np.linspace(a0, a1, max(2, math.ceil((a1 - a0) / step_deg) + 1))
     betas = np.linspace(b0, b1, max(2, math.ceil((b1 - b0) / step_deg) + 1))
     grid = np.stack(np.meshgrid(alphas, betas, indexing="ij"), axis=-1).reshape(-1, 2)
     step = max(alphas[1] - alphas[0], betas[1] - betas[0])
     free = _clear(focal_plane, p, grid, others, other_poses, cell_margin_mm(spec, step))
-    if np.abs(goal - start).max() < 1e-12:
-        return np.array([start, goal])
-    if _segment_clear(focal_plane, p, start, goal, others, other_poses):
-        return np.array([start, goal])
     entries = _joins(focal_plane, p, start, grid, free, alphas, betas, others, other_poses)
     exits = _joins(focal_plane, p, goal, grid, free, alphas, betas, others, other_poses)
     if not entries or not exits:
         return None
-    graph = _grid_graph(free, alphas.size, betas.size, grid, joint_speeds_deg_s(spec))
+    graph = _grid_graph(free, alphas.size, betas.size, grid, spec)
     source = np.array(entries)
     times, predecessor, origin = dijkstra(graph, indices=source, return_predecessors=True,
                                           min_only=True)
@@ -117,7 +117,7 @@ def _joins(focal_plane, p, pose, grid, free, alphas, betas, others, other_poses)
     return found
 
 
-def _grid_graph(free: np.ndarray, na: int, nb: int, grid: np.ndarray, speed: np.ndarray):
+def _grid_graph(free: np.ndarray, na: int, nb: int, grid: np.ndarray, spec):
     """8-connected edges between free cells, weighted by joint time."""
     index = np.arange(na * nb).reshape(na, nb)
     rows, cols = [], []
@@ -130,7 +130,7 @@ def _grid_graph(free: np.ndarray, na: int, nb: int, grid: np.ndarray, speed: np.
         rows.append(u[keep])
         cols.append(v[keep])
     u, v = np.concatenate(rows), np.concatenate(cols)
-    weight = (np.abs(grid[u] - grid[v]) / speed).max(axis=1)
+    weight = move_seconds(spec, grid[u], grid[v])
     n = na * nb
     return coo_matrix((np.concatenate([weight, weight]), (np.concatenate([u, v]),
                                                           np.concatenate([v, u]))),

@@ -25,6 +25,7 @@ import shapely
 __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
     "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points", "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose", "joint_speeds_deg_s",
+    "move_seconds",
 ]
 
 _QUAD_SEGS = 16  # arcs of a capsule polygon: 64 segments per circle, 0.005 mm error at r = 4 mm
@@ -128,6 +129,19 @@ ferrule size are our assumptions (see docs/geometry.md)."""
 def joint_speeds_deg_s(spec: PositionerSpec) -> np.ndarray:
     """Maximum joint speeds ``(alpha, beta)`` in degrees per second."""
     return np.array([spec.alpha_rpm, spec.beta_rpm]) * 360.0 / 60.0
+
+
+def move_seconds(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
+    """Seconds of straight joint moves ``start → end`` (arrays ``(..., 2)`` of degrees): both
+    joints interpolated linearly, the slower one at its top speed.
+
+    Examples
+    --------
+    >>> float(move_seconds(PAPER, (0.0, -180.0), (90.0, -60.0)))   # beta's 120° at 120°/s
+    1.0
+    """
+    delta = np.abs(np.asarray(end_deg, dtype=float) - np.asarray(start_deg, dtype=float))
+    return (delta / joint_speeds_deg_s(spec)).max(axis=-1)
 
 
 def home_pose(spec: PositionerSpec) -> np.ndarray:

@@ -192,6 +192,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         time_to_converge = np.where(converged, run.arrival_s, np.nan)
         dropped = np.zeros(n, dtype=bool)
         rounds = 1
+        placed, blocked = None, {}
         trajectory = np.array(run.trajectory) if record else None
         final_poses = run.final_poses
     else:
@@ -213,6 +214,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         run = replace(run, time_s=time_s, steps=int(round(time_s / dt)))
         dropped = assigned & ~converged
         final_poses = np.where(converged[:, None], target, home)
+        placed, blocked = placement.placed, placement.blocked
     n_assigned = int(np.count_nonzero(assigned))
     return HybridResult(
         converged=converged,
@@ -220,9 +222,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         time_to_converge=time_to_converge, deadlocks=run.deadlocks,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
         steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory,
-        dropped=dropped, rounds=rounds,
-        placed=placement.placed if direction == "reverse" else None,
-        blocked=placement.blocked if direction == "reverse" else {})
+        dropped=dropped, rounds=rounds, placed=placed, blocked=blocked)
 
 
 def _play_placement(focal_plane, placement, start_s, target, keep, home, dt, tolerance_mm,
@@ -310,16 +310,8 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
         keep &= ~give_up
         # a positioner given up waits at home: a kept neighbour whose target pose collides
         # with that home pose must go too (its plan would start in collision)
-        while give_up.any() and pairs.size:
-            poses = np.where(keep[:, None], target, home)
-            hit = collides(spec, centers[i], poses[i], centers[j], poses[j])
-            worse = np.zeros_like(keep)
-            worse[i[hit & keep[i]]] = True
-            worse[j[hit & keep[j]]] = True
-            if not worse.any():
-                break
-            keep &= ~worse
-            give_up = worse
+        if give_up.any():
+            keep = _plannable(focal_plane, home, target, keep, rank)
 
 
 def _plannable(focal_plane, home, target, assigned, rank) -> np.ndarray:

@@ -21,7 +21,7 @@ import numpy as np
 from models.coordination import coordination_supervisor
 from models.cspace import path_among_still
 from models.focal_plane import FocalPlane
-from models.geometry import collides, joint_speeds_deg_s
+from models.geometry import collides, move_seconds
 
 __all__ = ["MAX_GROUP", "Placement", "place_given_up"]
 
@@ -42,8 +42,8 @@ class Placement:
     left home to its blocking neighbours.
     """
 
+    placed: np.ndarray
     stages: list = field(default_factory=list)
-    placed: np.ndarray | None = None
     blocked: dict = field(default_factory=dict)
 
     @property
@@ -65,7 +65,7 @@ def _stage_duration(knots: dict) -> float:
 
 def _timed(spec, path: np.ndarray) -> np.ndarray:
     """A waypoint path as knots at the joint speeds (both joints linear per leg)."""
-    seconds = (np.abs(np.diff(path, axis=0)) / joint_speeds_deg_s(spec)).max(axis=1)
+    seconds = move_seconds(spec, path[:-1], path[1:])
     return np.column_stack([np.concatenate([[0.0], np.cumsum(seconds)]), path])
 
 
@@ -112,9 +112,9 @@ def place_given_up(focal_plane: FocalPlane, target: np.ndarray, converged: np.nd
         changed = moved
     for p in sorted(remaining):
         around = focal_plane.neighbours_of(p)
-        hit = collides(focal_plane.spec, focal_plane.centers[p], target[p],
-                       focal_plane.centers[around], still[around]) if around.size else []
-        placement.blocked[p] = sorted(set(around[np.asarray(hit, bool)].tolist())
+        hit = np.asarray(collides(focal_plane.spec, focal_plane.centers[p], target[p],
+                                  focal_plane.centers[around], still[around]), dtype=bool)
+        placement.blocked[p] = sorted(set(around[hit].tolist())
                                       | (remaining & set(around.tolist())))
     return placement
 

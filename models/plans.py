@@ -25,7 +25,7 @@ import numpy as np
 
 from models.automata import PositionerAutomaton, max_displacement_mm
 from models.focal_plane import FocalPlane
-from models.geometry import clearance, joint_speeds_deg_s
+from models.geometry import clearance, joint_speeds_deg_s, move_seconds
 
 __all__ = ["Plan", "PlanReplay", "replay_plan", "timed_plan"]
 
@@ -57,10 +57,6 @@ class Plan:
     def ratio(self) -> float:
         """Duration over the lower bound (1.0 is as short as the moves allow)."""
         return self.duration_s / self.lower_bound_s if self.lower_bound_s > 0 else 1.0
-
-
-def _move_seconds(spec, a: np.ndarray, b: np.ndarray) -> float:
-    return float((np.abs(np.asarray(b) - np.asarray(a)) / joint_speeds_deg_s(spec)).max())
 
 
 def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> Plan:
@@ -108,7 +104,7 @@ def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> P
         move = a.move_of_state[state[i]]
         if move[0] >= 0:                          # a move starts
             start = max([free_at[i]] + [last[j] for j in neighbours[i]])
-            seconds = _move_seconds(a.spec, a.waypoints[move[0]], a.waypoints[move[1]])
+            seconds = float(move_seconds(a.spec, a.waypoints[move[0]], a.waypoints[move[1]]))
             knots[i].append((start, *a.waypoints[move[0]]))
             knots[i].append((start + seconds, *a.waypoints[move[1]]))
             free_at[i] = start + seconds

@@ -116,10 +116,10 @@ def _check_count(n, name: str = "n") -> int:
     return int(n)
 
 
-def _in_workspace(focal_plane: "FocalPlane", points: np.ndarray) -> np.ndarray:
-    """Boolean mask of the points inside some positioner's workspace annulus."""
-    spec = focal_plane.spec
-    near = cKDTree(points).sparse_distance_matrix(cKDTree(focal_plane.centers), spec.r_max_mm,
+def _in_workspace(spec, centers: cKDTree, points: np.ndarray) -> np.ndarray:
+    """Boolean mask of the points inside some positioner's workspace annulus (``centers``: a
+    tree of the positioner centres)."""
+    near = cKDTree(points).sparse_distance_matrix(centers, spec.r_max_mm,
                                                   output_type="ndarray")
     inside = np.zeros(points.shape[0], dtype=bool)
     inside[near["i"][near["v"] >= spec.r_min_mm]] = True
@@ -130,9 +130,11 @@ def _sample(focal_plane: "FocalPlane", n: int, draw) -> np.ndarray:
     """``n`` points from ``draw(size)`` (an (size, 2) sampler), keeping those in a
     workspace: rejection sampling in batches."""
     points = np.zeros((0, 2))
+    centers = cKDTree(focal_plane.centers)            # once for every batch
     while points.shape[0] < n:
         batch = draw(max(2 * (n - points.shape[0]), 64))
-        points = np.concatenate([points, batch[_in_workspace(focal_plane, batch)]])
+        points = np.concatenate([points, batch[_in_workspace(focal_plane.spec, centers,
+                                                             batch)]])
     return points[:n]
 
 
