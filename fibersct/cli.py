@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -16,13 +19,17 @@ from assignment import ASSIGNERS
 from fibersct.metrics import summarize
 from fibersct.report import format_summary, format_table, write_summary
 from fibersct.results import ResultsDirectory, StudyError
-from fibersct.runner import default_jobs, run_tasks
+from fibersct.runner import default_jobs, run_tasks, stopping_on_signals
 from fibersct.scenarios import (
     DEFAULT_ASSIGNERS, FIELDS, FINAL_COLLISIONS, HybridStudy, StatesStudy,
 )
 from models.automata import MODELS
 from models.hybrid import DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
+from supervisor.budget import (
+    ENVIRONMENT_VARIABLE, MEMORY_FRACTION, format_size, memory_budget, parse_size,
+    set_memory_budget,
+)
 
 PAPER_SCENARIOS = 50
 PAPER_POPULATIONS = {"states": (7, 19, 37), "hybrid": (7, 37, 116, 487)}
@@ -36,11 +43,11 @@ def _synth(args: argparse.Namespace) -> int:
     if args.engine == "symbolic":
         from supervisor.symbolic import symbolic_supcon
 
-        symbolic = symbolic_supcon(plants, specs)
+        symbolic = symbolic_supcon(plants, specs, max_nodes=args.max_nodes)
         seconds = time.perf_counter() - started
         states, transitions, nodes = symbolic.n_states, symbolic.n_transitions, symbolic.n_nodes
         needs_explicit = args.output or args.minimize or states <= args.check_limit
-        sup = symbolic.to_explicit(max_states=None) if needs_explicit else None
+        sup = symbolic.to_explicit(max_states=args.max_states) if needs_explicit else None
     else:
         sup = supervisor.supcon(plants, specs, max_states=args.max_states)
         seconds = time.perf_counter() - started
@@ -105,6 +112,39 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _finite_float(text: str) -> float:
+    value = _positive_float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{value} must be finite")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"{value} must be in [0, 2^63) (numpy seeds are not "
+                                         "negative)")
+    return value
+
+
+def _memory_size(text: str) -> int:
+    try:
+        return parse_size(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def _add_memory_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--max-memory", type=_memory_size, metavar="SIZE",
+                        help="memory budget of each state-space computation (4G, 512M; "
+                             f"default {MEMORY_FRACTION:.0%}% of the memory available, here "
+                             f"{format_size(memory_budget())}); past it the computation stops "
+                             "with a state-limit error")
+
+
 def _study_from(args: argparse.Namespace):
     command = args.command
     populations = args.populations or (PAPER_POPULATIONS[command] if args.paper else None)
@@ -131,7 +171,11 @@ def _study(args: argparse.Namespace) -> int:
     except ValueError as error:
         raise StudyError(str(error)) from None
     out = Path(args.out or f"fibersct_results/{args.command}")
-    store = ResultsDirectory(out, study.as_dict(), resume=args.resume, force=args.force)
+    with ResultsDirectory(out, study.as_dict(), resume=args.resume, force=args.force) as store:
+        return _run_study(args, study, store, out)
+
+
+def _run_study(args, study, store: ResultsDirectory, out: Path) -> int:
     tasks = study.tasks()
     todo = [t for t in tasks if t.key not in store.done]
     quiet = args.format == "json" or not sys.stderr.isatty()
@@ -145,14 +189,22 @@ def _study(args: argparse.Namespace) -> int:
         store.append(result)
         progress.update()
 
+    in_process = args.jobs <= 1 and args.scheduler is None
     try:
-        run_tasks(study, todo, record, jobs=args.jobs, scheduler=args.scheduler)
-    except KeyboardInterrupt:
+        with stopping_on_signals(raise_now=in_process) as stop:
+            run_tasks(study, todo, record, jobs=args.jobs, scheduler=args.scheduler,
+                      stop=stop)
+    except KeyboardInterrupt as interrupt:
         progress.close()
-        print(f"fibersct {args.command}: interrupted; {len(store.done)} of {len(tasks)} tasks "
+        signum = getattr(interrupt, "signum", signal.SIGINT)
+        how = "terminated" if signum == signal.SIGTERM else "interrupted"
+        print(f"fibersct {args.command}: {how}; {len(store.done)} of {len(tasks)} tasks "
               f"are saved in {store.results_file}; rerun with --resume to finish",
               file=sys.stderr)
-        return 130
+        return 128 + signum
+    except StudyError:  # the run could not start (an unreachable scheduler): exit 2
+        progress.close()
+        raise
     except Exception as error:  # a worker died or a task failed: what finished is saved
         progress.close()
         print(f"fibersct {args.command}: error: {type(error).__name__}: {error}; "
@@ -160,6 +212,10 @@ def _study(args: argparse.Namespace) -> int:
               "rerun with --resume to continue", file=sys.stderr)
         return 1
     progress.close()
+    return _report(args, study, store, tasks, out)
+
+
+def _report(args, study, store: ResultsDirectory, tasks, out: Path) -> int:
     from fibersct.plots import plot_metric  # matplotlib: only when there is something to draw
 
     rows = summarize(args.command, [store.records[t.key] for t in tasks])
@@ -236,9 +292,9 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
     parser.add_argument("--assigners", nargs="+", choices=list(ASSIGNERS), metavar="NAME",
                         help=f"assigners to compare, from {', '.join(ASSIGNERS)} (default "
                              f"{' '.join(DEFAULT_ASSIGNERS)}; --paper: all)")
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--seed", type=_seed, default=0,
                         help="seeds every field, assigner and simulation (default 0)")
-    parser.add_argument("--targets-per-positioner", type=_positive_float, default=1.0,
+    parser.add_argument("--targets-per-positioner", type=_finite_float, default=1.0,
                         metavar="X", help="targets in a field per positioner (default 1)")
     parser.add_argument("--field", choices=list(FIELDS), default=defaults.field,
                         help="target distribution: uniform over the workspaces, or clustered "
@@ -269,6 +325,7 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
     parser.add_argument("--paper", action="store_true",
                         help=f"the paper's protocol: {PAPER_SCENARIOS} scenarios, its "
                              "populations, every assigner (explicit options still win)")
+    _add_memory_option(parser)
     parser.set_defaults(run=_study)
 
 
@@ -290,7 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "supervisor and record its exact size; end with a summary per population "
                     "and assigner and the plot states.png.")
     _add_study_options(states, "states", states_defaults)
-    states.add_argument("--resolution", type=_positive_float,
+    states.add_argument("--resolution", type=_finite_float,
                         default=states_defaults.resolution_deg, metavar="DEG",
                         help=f"waypoint resolution in degrees (default "
                              f"{states_defaults.resolution_deg:g})")
@@ -319,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "convergence rate, deadlocks and collisions; end with a summary and the "
                     "plots convergence.png and deadlocks.png.")
     _add_study_options(hybrid, "hybrid", hybrid_defaults)
-    hybrid.add_argument("--t-max", type=_positive_float, default=hybrid_defaults.t_max_s,
+    hybrid.add_argument("--t-max", type=_finite_float, default=hybrid_defaults.t_max_s,
                         metavar="S", help=f"simulated seconds per run (default "
                                           f"{hybrid_defaults.t_max_s:g})")
     hybrid.add_argument("--no-priorities", action="store_true",
@@ -341,11 +398,12 @@ def build_parser() -> argparse.ArgumentParser:
     assign_cmd.add_argument("--targets", metavar="CSV",
                             help="targets from a CSV file (x_mm, y_mm[, priority]); default "
                                  "a seeded random field")
-    assign_cmd.add_argument("--targets-per-positioner", type=_positive_float, default=1.0,
+    assign_cmd.add_argument("--targets-per-positioner", type=_finite_float, default=1.0,
                             metavar="X", help="random field size per positioner (default 1)")
     assign_cmd.add_argument("--assigners", nargs="+", choices=list(ASSIGNERS), metavar="NAME",
                             help=f"from {', '.join(ASSIGNERS)} (default all)")
-    assign_cmd.add_argument("--seed", type=int, default=0)
+    assign_cmd.add_argument("--seed", type=_seed, default=0,
+                            help="seeds the random field and the assigners (default 0)")
     assign_cmd.add_argument("--out", default="fibersct_results/assign", metavar="DIR")
     assign_cmd.add_argument("--format", choices=["table", "csv", "json"], default="table")
     assign_cmd.set_defaults(run=_assign)
@@ -364,8 +422,13 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("-o", "--output", metavar="SUP.gen", help="write the supervisor here")
     synth.add_argument("--minimize", action="store_true",
                        help="minimize the supervisor before counting and writing it")
-    synth.add_argument("--max-states", type=int, default=None,
-                       help="stop with an error past this many composed states")
+    synth.add_argument("--max-states", type=_positive_int, default=None, metavar="N",
+                       help="stop with an error past this many composed states (default: "
+                            "what the memory budget holds)")
+    synth.add_argument("--max-nodes", type=_positive_int, default=None, metavar="N",
+                       help="symbolic engine: stop with an error past this many BDD nodes "
+                            "(default: what the memory budget holds)")
+    _add_memory_option(synth)
     synth.add_argument("--engine", choices=["explicit", "symbolic"], default="explicit",
                        help="explicit state lists (default) or symbolic BDDs (dd.cudd)")
     synth.add_argument("--check-limit", type=_positive_int, default=1_000_000, metavar="N",
@@ -378,10 +441,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "max_memory", None):
+        set_memory_budget(args.max_memory)
+        os.environ[ENVIRONMENT_VARIABLE] = str(args.max_memory)  # for the worker processes
     try:
         return args.run(args)
     except (FormatError, ModelError, StateLimitError, StudyError, OSError) as error:
         print(f"fibersct {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except MemoryError:  # a last resort: the operations stop at the memory budget first
+        print(f"fibersct {args.command}: error: out of memory (budget "
+              f"{format_size(memory_budget())}); lower the problem's size or --max-memory",
+              file=sys.stderr)
         return 2
 
 

@@ -5,15 +5,23 @@ per finished task, appended, flushed and synced as soon as the task ends, so an 
 run (Ctrl-C, a killed worker, a full disk) loses at most the tasks in flight. A line cut short
 by the interruption is dropped when the directory is opened again; ``resume`` continues a run
 of the same configuration and refuses any other.
+
+One run writes to a directory at a time: opening it takes an exclusive lock on ``DIR/.lock``
+(``flock``, released by the system when the process ends, however it ends), and a second
+opening while the first holds it is refused, naming the holder's process.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 from pathlib import Path
+from typing import IO
 
-__all__ = ["ResultsDirectory", "StudyError"]
+__all__ = ["LOCK_FILE", "ResultsDirectory", "StudyError"]
+
+LOCK_FILE = ".lock"
 
 
 class StudyError(Exception):
@@ -43,6 +51,7 @@ class ResultsDirectory:
     >>> folder = tempfile.mkdtemp()
     >>> store = ResultsDirectory(folder, {"command": "states", "seed": 0})
     >>> store.append({"population": 2, "scenario": 0, "assigner": "oas", "states": 9})
+    >>> store.close()  # or let the process end: a second run is refused while one is open
     >>> ResultsDirectory(folder, {"command": "states", "seed": 0}, resume=True).done
     {(2, 0, 'oas')}
     """
@@ -56,6 +65,15 @@ class ResultsDirectory:
         if self.path.exists() and not self.path.is_dir():
             raise StudyError(f"{self.path} exists and is not a directory")
         self.path.mkdir(parents=True, exist_ok=True)
+        self._lock: IO[str] | None = _lock(self.path / LOCK_FILE)
+        try:
+            self._open(resume, force)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, resume: bool, force: bool) -> None:
+        config = self.config
         has_results = self.results_file.exists() and self.results_file.stat().st_size > 0
         if resume and (self.config_file.exists() or has_results):
             if not self.config_file.exists():
@@ -76,6 +94,18 @@ class ResultsDirectory:
         else:
             self.results_file.write_text("")
         self.config_file.write_text(json.dumps(config, indent=2) + "\n")
+
+    def __enter__(self) -> ResultsDirectory:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the directory's lock (the end of the process releases it too)."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
 
     @property
     def done(self) -> set[tuple]:
@@ -101,7 +131,14 @@ class ResultsDirectory:
     def _load(self) -> None:
         if not self.results_file.exists():
             return
-        text = self.results_file.read_text(encoding="utf-8")
+        data = self.results_file.read_bytes()
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as error:
+            line = data[:error.start].count(b"\n") + 1
+            raise StudyError(f"{self.results_file}:{line}: not UTF-8 text (byte "
+                             f"0x{data[error.start]:02x}); the file is damaged: fix or "
+                             "remove that line, or --force to start over") from None
         lines = text.split("\n")
         kept = 0
         for number, line in enumerate(lines, start=1):
@@ -120,6 +157,25 @@ class ResultsDirectory:
         if kept != len(text):  # drop the cut line so that appends start on a fresh line
             self.results_file.write_text("".join(json.dumps(r) + "\n"
                                                  for r in self.records.values()))
+
+
+def _lock(path: Path) -> IO[str]:
+    """An open handle holding an exclusive lock on ``path``; StudyError if another process
+    holds it."""
+    handle = open(path, "a+", encoding="utf-8")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        holder = handle.read().strip() or "unknown"
+        handle.close()
+        raise StudyError(f"{path.parent} is in use by another run (process {holder}); wait "
+                         "for it to finish or choose another --out") from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    return handle
 
 
 def _key(record: dict) -> tuple:

@@ -20,7 +20,7 @@ import numpy as np
 from assignment import ASSIGNERS, assign, final_pose_collisions, resolve_final_collisions
 from models.automata import MODELS
 from models.coordination import ENGINES, coordination_supervisor
-from models.focal_plane import FocalPlane, hex_focal_plane
+from models.focal_plane import FocalPlane, check_positioners, hex_focal_plane
 from models.hybrid import DIRECTIONS, simulate
 from models.targets import Targets, clustered_targets, random_targets
 
@@ -84,19 +84,23 @@ class _Study:
     final_collisions: str = "keep"
 
     def __post_init__(self):
-        object.__setattr__(self, "populations", tuple(int(p) for p in self.populations))
+        if not self.populations:
+            raise ValueError("populations: give at least one number of positioners")
+        try:
+            populations = tuple(check_positioners(p) for p in self.populations)
+        except ValueError as error:
+            raise ValueError(f"populations: {error}") from None
+        object.__setattr__(self, "populations", populations)
         object.__setattr__(self, "assigners", tuple(self.assigners))
-        bad = [p for p in self.populations if p < 1]
-        if bad or not self.populations:
-            raise ValueError(f"populations must be positive numbers of positioners, got "
-                             f"{list(self.populations)}")
         if self.scenarios < 1:
             raise ValueError(f"scenarios must be at least 1, got {self.scenarios}")
         unknown = [a for a in self.assigners if a not in ASSIGNERS]
         if unknown or not self.assigners:
             raise ValueError(f"unknown assigner {unknown[0] if unknown else ''!r}; choose from "
                              f"{', '.join(ASSIGNERS)}")
-        if not self.targets_per_positioner > 0:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a whole number ≥ 0, got {self.seed!r}")
+        if not (self.targets_per_positioner > 0 and np.isfinite(self.targets_per_positioner)):
             raise ValueError(f"targets per positioner must be positive, got "
                              f"{self.targets_per_positioner}")
         if self.field not in FIELDS:
@@ -200,8 +204,8 @@ class HybridStudy(_Study):
 
     def __post_init__(self):
         super().__post_init__()
-        if not self.t_max_s > 0:
-            raise ValueError(f"t_max must be positive seconds, got {self.t_max_s}")
+        if not (self.t_max_s > 0 and np.isfinite(self.t_max_s)):
+            raise ValueError(f"t_max must be positive finite seconds, got {self.t_max_s}")
         if self.direction not in DIRECTIONS:
             raise ValueError(f"unknown direction {self.direction!r}; choose one of "
                              f"{', '.join(DIRECTIONS)}")

@@ -26,14 +26,29 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
+MAX_POSITIONERS = 100_000
+"""The largest focal plane built (the largest instruments have 5,000 positioners): a bigger
+count is a mistake, refused with a message before it takes the memory."""
+
+
+def check_positioners(n, minimum: int = 1) -> int:
+    """``n`` as a whole number of positioners in ``[minimum, MAX_POSITIONERS]``, or
+    ``ValueError`` naming it."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise ValueError(f"the number of positioners must be a whole number, got {n!r}")
+    if not minimum <= n <= MAX_POSITIONERS:
+        raise ValueError(f"the number of positioners must be in [{minimum}, "
+                         f"{MAX_POSITIONERS:,}], got {n:,}")
+    return int(n)
+
+
 def hex_spiral(n: int) -> np.ndarray:
     """Axial coordinates ``(q, r)`` of the first ``n`` cells of a hexagonal spiral.
 
     Cell 0 is the centre; ring k (6k cells) follows ring k - 1, so n = 1, 7, 19, 37, 61, …
     fill whole rings.
     """
-    if n < 0:
-        raise ValueError(f"n must be non-negative, got {n}")
+    n = check_positioners(n, minimum=0)
     directions = [(1, 0), (1, -1), (0, -1), (-1, 0), (-1, 1), (0, 1)]
     cells = [(0, 0)]
     ring = 1
@@ -224,7 +239,7 @@ def hex_focal_plane(n: int, spec: PositionerSpec = PAPER) -> FocalPlane:
     >>> round(float(np.hypot(*plane.centers[1])), 6)  # first ring at one pitch
     25.0
     """
-    axial = hex_spiral(n).astype(float)
+    axial = hex_spiral(check_positioners(n)).astype(float)
     x = spec.pitch_mm * (axial[:, 0] + axial[:, 1] / 2)
     y = spec.pitch_mm * (np.sqrt(3) / 2) * axial[:, 1]
     return FocalPlane(np.column_stack([x, y]), spec)

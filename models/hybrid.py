@@ -70,6 +70,18 @@ class HybridResult:
     blocked: dict = field(default_factory=dict)  # reverse plans: left home -> blocking nbrs
 
 
+def _check_numbers(positive: dict, non_negative: dict) -> None:
+    """Finite numbers, > 0 or >= 0 (``ValueError`` naming the parameter at fault)."""
+    for name, value in [*positive.items(), *non_negative.items()]:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                             np.integer)):
+            raise ValueError(f"{name} must be a number, got {value!r}")
+        low_ok = value > 0 if name in positive else value >= 0
+        if not (np.isfinite(value) and low_ok):
+            kind = "positive" if name in positive else "non-negative"
+            raise ValueError(f"{name} must be a {kind} finite number, got {value!r}")
+
+
 def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              t_max: float = 30.0, priorities=None, priority_layer: bool = True, seed=None,
              tolerance_mm: float = 0.1, attraction_gain: float = 40.0,
@@ -152,14 +164,19 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     """
     spec = focal_plane.spec
     n = focal_plane.n_positioners
-    dt = spec.dt_s if dt is None else float(dt)
-    if not dt > 0:
-        raise ValueError(f"dt must be positive seconds, got {dt}")
-    if not t_max > 0:
-        raise ValueError(f"t_max must be positive seconds, got {t_max}")
+    dt = spec.dt_s if dt is None else dt
+    _check_numbers(dict(dt=dt, t_max=t_max, tolerance_mm=tolerance_mm,
+                        deadlock_window_s=deadlock_window_s),
+                   dict(attraction_gain=attraction_gain, repulsion_gain=repulsion_gain,
+                        avoidance_mm=avoidance_mm, zone_mm=zone_mm, escape_s=escape_s))
+    dt = float(dt)
     if assignment.target_of.shape != (n,):
         raise ValueError(f"the assignment has {assignment.target_of.size} positioners, the "
                          f"focal plane {n}: an assignment of another focal plane")
+    bad_pose = np.flatnonzero(~np.isfinite(np.asarray(assignment.poses, float)).all(axis=1))
+    if bad_pose.size:
+        raise ValueError(f"positioners {bad_pose[:10].tolist()} have non-finite target poses "
+                         f"(NaN or inf joint angles)")
     for name, value, allowed in (("direction", direction, DIRECTIONS),
                                  ("approach", approach, (None, *APPROACHES)),
                                  ("free_positioners", free_positioners, ("yield", "fixed"))):

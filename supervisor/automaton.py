@@ -185,6 +185,14 @@ class Automaton:
         for t in triples:
             if len(t) != 3:
                 raise ModelError(f"transition {t!r} is not a (source, event, destination) triple")
+        for option, value, items in (("marked", marked, "states"),
+                                     ("controllable", controllable, "events"),
+                                     ("events", events, "events"),
+                                     ("uncontrollable", uncontrollable, "events"),
+                                     ("states", states, "states")):
+            if isinstance(value, (str, bytes)):  # "ab" would silently mean events a and b
+                raise ModelError(f"{option}={value!r} is a string, not a list of {items}: "
+                                 f"write [{value!r}]")
         marked = list(marked)
         controllable_names = [str(e) for e in controllable]
         uncontrollable_names = [str(e) for e in (uncontrollable or ())]

@@ -15,7 +15,8 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.encoding import ProductStates, StateCoder, code_index
-from supervisor.errors import ModelError, StateLimitError
+from supervisor.budget import StateBudget
+from supervisor.errors import ModelError
 
 __all__ = ["sync", "product", "compose", "Composition", "union_alphabet"]
 
@@ -100,6 +101,8 @@ def compose(
         ``True``: strict product (an event occurs only where every component enables it).
     max_states : int, optional
         Stop with :class:`StateLimitError` once more states than this have been reached.
+        Whatever it is, the run also stops with that error at the memory budget
+        (:mod:`supervisor.budget`).
     expand_bad : bool
         Whether to explore the successors of bad states.
     operation : str
@@ -111,6 +114,21 @@ def compose(
         disabling it (so with ``roles``, an uncontrollable plant event leading into one makes
         its source bad). The encoding holds only the components, not the pairs.
     """
+    budget = StateBudget(operation, max_states)
+    try:
+        return _compose(components, roles, strict, budget, expand_bad, exclusions)
+    except MemoryError:
+        raise budget.out_of_memory(budget.reached) from None
+
+
+def _compose(
+    components: Sequence[Automaton],
+    roles: Sequence[str] | None,
+    strict: bool,
+    budget: StateBudget,
+    expand_bad: bool,
+    exclusions: Sequence[tuple[int, int, np.ndarray]],
+) -> Composition:
     components = list(components)
     roles = [PLANT] * len(components) if roles is None else list(roles)
     events, controllable = union_alphabet(components)
@@ -171,6 +189,7 @@ def compose(
     pending = np.zeros(1, dtype=np.int64)  # the breadth-first level being expanded
     upcoming: list[np.ndarray] = []         # the states found for the next level
     src_chunks, event_chunks, dst_chunks, bad_chunks = [], [], [], []
+    n_transitions = 0
 
     while pending.size or upcoming:
         if not pending.size:
@@ -223,8 +242,8 @@ def compose(
             continue
         ids, fresh = index.lookup_or_insert(np.concatenate(new_codes))
         del new_codes, codes, states
-        if max_states is not None and len(index) > max_states:
-            raise StateLimitError(operation, len(index), max_states)
+        n_transitions += ids.size
+        budget.check(len(index), n_transitions)
         # order the level by (source, event): the chunks are event-major, each sorted by
         # source with every source at most once, so a counting placement suffices
         rows = np.concatenate(new_rows)

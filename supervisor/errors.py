@@ -18,25 +18,33 @@ class ModelError(SupervisorError, ValueError):
 
 
 class StateLimitError(SupervisorError, RuntimeError):
-    """An operation reached more states than its ``max_states`` allows.
+    """An operation reached more states than its ``max_states`` or its memory budget allows.
 
     Attributes
     ----------
     operation : str
         The operation that stopped (``"sync"``, ``"supcon"``, ``"project"``, ...).
     reached : int
-        The number of states it had reached when it stopped.
+        The number of states (or BDD nodes, see ``unit``) it had reached when it stopped.
     max_states : int
-        The limit that was passed.
+        The limit that was met: the ``max_states`` passed, or the states the memory budget
+        holds.
+    reason : str
+        ``""`` for ``max_states``; ``"memory budget 12 GiB"`` when memory stopped it.
+    unit : str
+        ``"states"``, or ``"BDD nodes"`` for the symbolic engine.
     """
 
-    def __init__(self, operation: str, reached: int, max_states: int):
+    def __init__(self, operation: str, reached: int, max_states: int, *, reason: str = "",
+                 unit: str = "states"):
         self.operation = operation
         self.reached = reached
         self.max_states = max_states
-        super().__init__(
-            f"{operation} stopped at {reached:,} states (max_states={max_states:,})"
-        )
+        self.reason = reason
+        self.unit = unit
+        limit = (f"{reason}; raise it with --max-memory or supervisor.set_memory_budget"
+                 if reason else f"max_states={max_states:,}")
+        super().__init__(f"{operation} stopped at {reached:,} {unit} ({limit})")
 
 
 class FormatError(SupervisorError, ValueError):

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from supervisor.automaton import Automaton
+from supervisor.budget import StateBudget
 from supervisor.errors import FormatError
 
 __all__ = ["read_gen", "write_gen", "parse_gen"]
@@ -122,10 +123,15 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
     # alphabet and flags
     events: list[str] = []
     controllable: list[bool] = []
+    flagged: set[int] = set()
     for token in reader.section("Alphabet"):
         if token.kind == "flags":
             if not events:
                 raise reader.error(f"flags {token.value} before any event", token)
+            if len(events) - 1 in flagged:
+                raise reader.error(f"event {events[-1]!r} has a second attribute "
+                                   f"{token.value}: one +flags+ token per event", token)
+            flagged.add(len(events) - 1)
             controllable[-1] = "C" in token.value
         elif token.kind in ("word", "string", "int"):
             if token.value in events:
@@ -140,27 +146,42 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
     state_name: dict[int, str | None] = {}
     by_name: dict[str, int] = {}
     body = reader.section("States")
+    budget = StateBudget("read_gen")
+    highest = 0
+
+    def declare(index: int, label: str | None, token: _Token) -> None:
+        nonlocal highest
+        if index in state_name:
+            first = state_name[index]
+            raise reader.error(f"state index {index} declared twice ({token.value!r} after "
+                               f"{first if first is not None else index!r})", token)
+        state_name[index] = label
+        highest = max(highest, index)
+
     i = 0
     while i < len(body):
         token = body[i]
         if token.kind == "begin" and token.value == "Consecutive":
             if (i + 3 >= len(body) or body[i + 1].kind != "int" or body[i + 2].kind != "int"
-                    or body[i + 3].kind != "end"):
+                    or body[i + 3].kind != "end"
+                    or int(body[i + 1].value) > int(body[i + 2].value)):
                 raise reader.error("malformed <Consecutive> range", token)
-            for index in range(int(body[i + 1].value), int(body[i + 2].value) + 1):
-                state_name[index] = None
+            first, last = int(body[i + 1].value), int(body[i + 2].value)
+            budget.check(len(state_name) + last - first + 1)
+            for index in range(first, last + 1):
+                declare(index, None, body[i + 1])
             i += 4
             continue
         if token.kind == "int":
-            state_name[int(token.value)] = None
+            declare(int(token.value), None, token)
         elif token.kind in ("word", "string"):
             label, _, explicit = token.value.partition("#")
             if explicit and not explicit.isdigit():
                 raise reader.error(f"malformed state {token.value!r}", token)
-            index = int(explicit) if explicit else max(state_name, default=0) + 1
+            index = int(explicit) if explicit else highest + 1
             if label in by_name:
                 raise reader.error(f"state {label!r} declared twice", token)
-            state_name[index] = label
+            declare(index, label, token)
             by_name[label] = index
         else:
             raise reader.error(f"unexpected token {token.value!r} in <States>", token)
@@ -240,10 +261,13 @@ def read_gen(path: str | PathLike) -> Automaton:
     ('start',)
     """
     path = Path(path)
+    data = path.read_bytes()
     try:
-        text = path.read_text()
+        text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        raise FormatError(str(path), 0, f"not a text file ({error})") from None
+        line = data[:error.start].count(b"\n") + 1
+        raise FormatError(str(path), line, f"not UTF-8 text (byte 0x{data[error.start]:02x}); "
+                                           "a .gen file is text") from None
     return parse_gen(text, str(path))
 
 

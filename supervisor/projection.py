@@ -7,7 +7,8 @@ from collections.abc import Iterable
 import numpy as np
 
 from supervisor.automaton import Automaton
-from supervisor.errors import ModelError, StateLimitError
+from supervisor.budget import StateBudget
+from supervisor.errors import ModelError
 
 __all__ = ["project"]
 
@@ -70,9 +71,18 @@ def project(automaton: Automaton, events: Iterable[str], max_states: int | None 
                        new_index[automaton.event[observable]].tolist(),
                        automaton.dst[observable].tolist()):
         moves.setdefault(s, []).append((e, d))
-    marked = automaton.marked
+    budget = StateBudget("project", max_states)
+    try:
+        return _subsets(automaton, names, flags, closure, moves, budget)
+    except MemoryError:
+        raise budget.out_of_memory(budget.reached) from None
 
+
+def _subsets(automaton, names, flags, closure, moves, budget: StateBudget) -> Automaton:
+    """The subset construction over the observable moves (the reachable subsets only)."""
+    marked = automaton.marked
     start = closure([automaton.init])
+    elements = len(start)  # a subset's members cost memory like transitions do
     subsets = {start: 0}
     queue = [start]
     src, ev, dst = [], [], []
@@ -86,8 +96,8 @@ def project(automaton: Automaton, events: Iterable[str], max_states: int | None 
             target = closure(successors[e])
             if target not in subsets:
                 subsets[target] = len(subsets)
-                if max_states is not None and len(subsets) > max_states:
-                    raise StateLimitError("project", len(subsets), max_states)
+                elements += len(target)
+                budget.check(len(subsets), len(src) + elements)
                 queue.append(target)
             src.append(subsets[current])
             ev.append(e)

@@ -26,7 +26,8 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.composition import union_alphabet
-from supervisor.errors import StateLimitError, SupervisorError
+from supervisor.budget import format_size, memory_budget
+from supervisor.errors import StateLimitError
 from supervisor.synthesis import synthesis_inputs
 
 __all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
@@ -36,8 +37,23 @@ _INSTALL = ("symbolic synthesis needs the CUDD bindings of the dd package: "
             "pip install dd (the wheels include dd.cudd)")
 
 
-class NodeLimitError(SupervisorError, RuntimeError):
-    """A BDD grew past the ``max_nodes`` allowed (the message says where)."""
+class NodeLimitError(StateLimitError):
+    """The BDDs grew past ``max_nodes`` or the memory budget (the message says where).
+
+    A :class:`~supervisor.errors.StateLimitError` whose ``unit`` is ``"BDD nodes"``.
+    """
+
+    def __init__(self, reached: int, max_nodes: int, where: str, reason: str = ""):
+        super().__init__("symbolic supcon", reached, max_nodes, reason=reason,
+                         unit="BDD nodes")
+        limit = (f"{reason}; raise it with --max-memory or supervisor.set_memory_budget"
+                 if reason else f"max_nodes={max_nodes:,}")
+        self.where = where
+        self.args = (f"symbolic supcon: the BDDs reached {reached:,} nodes ({limit}) "
+                     f"while {where}",)
+
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 def cudd_available() -> bool:
@@ -389,7 +405,9 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     exclusions : sequence of (k, l, forbidden)
         State-pair specifications over plant components, as in ``supcon``.
     max_nodes : int, optional
-        Stop with :class:`NodeLimitError` once the BDD manager holds more nodes.
+        Stop with :class:`NodeLimitError` once the BDD manager holds more nodes. Whatever it
+        is, CUDD's memory is capped at the memory budget (:mod:`supervisor.budget`), and
+        meeting the cap stops the run with the same error.
 
     Returns
     -------
@@ -409,6 +427,24 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
+    memory = memory_budget()
+    progress = {"where": "encoding the components", "nodes": 0}
+    try:
+        return _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
+                           progress)
+    except (MemoryError, ValueError) as error:
+        if isinstance(error, ValueError) and "NULL" not in str(error):
+            raise
+        raise NodeLimitError(progress["nodes"], memory // _NODE_BYTES, progress["where"],
+                             reason=f"memory budget {format_size(memory)}") from None
+
+
+_NODE_BYTES = 40
+"""CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
+
+
+def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
+                progress) -> SymbolicSupervisor:
     started = time.perf_counter()
     cudd = require_cudd()
     plants, specs = synthesis_inputs(plant, spec, exclusions)
@@ -420,7 +456,7 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         raise ValueError(f"order must list each of the {len(components)} components once, "
                          f"got {order}")
     bdd = cudd.BDD()
-    bdd.configure(reordering=False)
+    bdd.configure(reordering=False, max_memory=memory)
     enc = _Encoding(bdd, components, order)
 
     calls = [0]
@@ -428,12 +464,12 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     def check(where: str):
         # counting the manager's nodes costs a pass over its tables: every 16th step
         calls[0] += 1
-        if max_nodes is None or calls[0] % 16:
+        progress["where"] = where
+        if calls[0] % 16:
             return
-        nodes = len(bdd)
-        if nodes > max_nodes:
-            raise NodeLimitError(f"symbolic supcon: the BDDs reached {nodes:,} nodes "
-                                 f"(max_nodes={max_nodes:,}) while {where}")
+        nodes = progress["nodes"] = len(bdd)
+        if max_nodes is not None and nodes > max_nodes:
+            raise NodeLimitError(nodes, max_nodes, where)
 
     problem = _Problem(enc, components, events, tuple(controllable.tolist()))
     if any(a.n_states == 0 for a in components):

@@ -65,8 +65,8 @@ def test_random_small_planes_never_collide_and_the_rate_is_a_fraction(n, seed, m
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(dt=0.0), "dt must be positive"),
-    (dict(t_max=-1.0), "t_max must be positive"),
+    (dict(dt=0.0), "dt must be a positive finite number"),
+    (dict(t_max=-1.0), "t_max must be a positive finite number"),
     (dict(priorities=[1.0]), "priorities must be 2 finite numbers"),
 ])
 def test_bad_arguments_are_value_errors(kwargs, message):

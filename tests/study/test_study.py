@@ -3,6 +3,7 @@
 import csv
 import io
 import json
+import os
 import math
 
 import numpy as np
@@ -138,6 +139,7 @@ def test_results_directory_resumes_and_drops_a_cut_line(tmp_path):
     store.append(dict(population=2, scenario=1, assigner="oas", states=5))
     with open(store.results_file, "a") as out:
         out.write('{"population": 2, "scenario": 0, "assig')   # killed mid-write
+    store.close()
     again = ResultsDirectory(tmp_path, config, resume=True)
     assert again.done == {(2, 0, "oas"), (2, 1, "oas")}
     again.append(dict(population=2, scenario=0, assigner="random", states=7))
@@ -147,13 +149,15 @@ def test_results_directory_resumes_and_drops_a_cut_line(tmp_path):
 
 def test_results_directory_refuses_to_overwrite_or_resume_another_run(tmp_path):
     config = StatesStudy(populations=(2,), scenarios=2).as_dict()
-    ResultsDirectory(tmp_path, config).append(dict(population=2, scenario=0, assigner="oas"))
+    with ResultsDirectory(tmp_path, config) as store:
+        store.append(dict(population=2, scenario=0, assigner="oas"))
     with pytest.raises(StudyError, match="--resume"):
         ResultsDirectory(tmp_path, config)
     other = StatesStudy(populations=(2,), scenarios=3).as_dict()
     with pytest.raises(StudyError, match="scenarios differ"):
         ResultsDirectory(tmp_path, other, resume=True)
-    assert ResultsDirectory(tmp_path, other, force=True).done == set()
+    with ResultsDirectory(tmp_path, other, force=True) as forced:
+        assert forced.done == set()
     fresh = ResultsDirectory(tmp_path / "new", config, resume=True)  # nothing there: start
     assert fresh.done == set() and fresh.config_file.exists()
 
@@ -162,10 +166,24 @@ def test_results_directory_names_a_corrupt_line(tmp_path):
     config = {"command": "states"}
     store = ResultsDirectory(tmp_path, config)
     store.append(dict(population=2, scenario=0, assigner="oas"))
+    store.close()
     text = store.results_file.read_text()
     store.results_file.write_text("garbage\n" + text)
     with pytest.raises(StudyError, match=r"results.jsonl:1:"):
         ResultsDirectory(tmp_path, config, resume=True)
+    store.results_file.write_bytes(text.encode() + b'{"population": 2, "assigner": "\xff"}\n'
+                                   + text.encode())
+    with pytest.raises(StudyError, match=r"results.jsonl:2: not UTF-8 text \(byte 0xff\)"):
+        ResultsDirectory(tmp_path, config, resume=True)
+
+
+def test_results_directory_has_one_writer(tmp_path):
+    config = {"command": "states"}
+    with ResultsDirectory(tmp_path, config):
+        with pytest.raises(StudyError, match=rf"in use by another run \(process {os.getpid()}\)"):
+            ResultsDirectory(tmp_path, config, resume=True)
+    with ResultsDirectory(tmp_path, config, resume=True) as again:  # released: opens
+        assert again.done == set()
 
 
 records_strategy = st.lists(st.fixed_dictionaries({
