@@ -58,13 +58,13 @@ class Options:
     def size(self) -> int:
         return int(self.positioner.size)
 
-    def take(self, keep: np.ndarray) -> "Options":
+    def take(self, keep: np.ndarray) -> Options:
         """The options selected by a boolean mask or an index array."""
         return Options(*(getattr(self, f.name)[keep] for f in fields(self)))
 
     @classmethod
     def build(cls, focal_plane: FocalPlane, targets: Targets, positioner, target, sign,
-              preferred_sign=None) -> "Options":
+              preferred_sign=None) -> Options:
         """Options for the given triples, sorted by positioner (unreachable triples dropped)."""
         positioner = np.asarray(positioner, dtype=np.int64)
         target = np.asarray(target, dtype=np.int64)

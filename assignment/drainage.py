@@ -42,7 +42,7 @@ def drainage(focal_plane: FocalPlane, targets: Targets, *, seed=None,
         if table.n_pairs else np.zeros(0)
     heap = [(int(visible[p]), int(rank[p]), p) for p in range(n) if visible[p] > 0]
     heapq.heapify(heap)
-    chosen = []
+    chosen: list[int] = []
     while heap:
         count, _, p = heapq.heappop(heap)
         if not free[p] or count != visible[p] or count == 0:
@@ -60,8 +60,8 @@ def drainage(focal_plane: FocalPlane, targets: Targets, *, seed=None,
                 visible[q] -= 1
                 if visible[q] > 0:
                     heapq.heappush(heap, (int(visible[q]), int(rank[q]), q))
-    chosen = np.array(chosen, dtype=np.int64)
-    positioner, target = table.positioner[chosen], table.target[chosen]
-    parity = default_parity(focal_plane, targets, positioner, target, table.parities[chosen])
+    picked = np.array(chosen, dtype=np.int64)
+    positioner, target = table.positioner[picked], table.target[picked]
+    parity = default_parity(focal_plane, targets, positioner, target, table.parities[picked])
     return Assignment.from_pairs(focal_plane, targets, zip(positioner, target), parity,
                                  method="drainage")

@@ -46,9 +46,9 @@ def flow(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     graph.add_edges_from(((("p", p), ("t", t), {"capacity": 1, "weight": c})
                           for p, t, c in zip(positioner.tolist(), target.tolist(),
                                              travel_cost.tolist())))
-    graph.add_edges_from(((("t", t), "z", {"capacity": 1,
+    graph.add_edges_from((("t", t), "z", {"capacity": 1,
                                            "weight": -int(targets.priority[t]) * big})
-                          for t in reached.tolist()))
+                          for t in reached.tolist())
     flow_dict = nx.max_flow_min_cost(graph, "s", "z")
     pairs = [(p, t) for p, t in zip(positioner.tolist(), target.tolist())
              if flow_dict[("p", p)].get(("t", t), 0) > 0]

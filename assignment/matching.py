@@ -37,7 +37,7 @@ def matching(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     table = reachability if reachability is not None else focal_plane.reachability(targets)
     n, m = focal_plane.n_positioners, len(targets)
     positioner, target = table.positioner.astype(np.int64), table.target.astype(np.int64)
-    chosen = []
+    chosen: list[int] = []
     if table.n_pairs:
         travel = np.hypot(*(focal_plane.home_ferrules[positioner] - targets.xy[target]).T)
         graph = coo_matrix((np.ones(table.n_pairs), (positioner, n + target)),
@@ -59,9 +59,9 @@ def matching(focal_plane: FocalPlane, targets: Targets, *, seed=None,
             real = cost[r, c] < 0
             for p, t in zip(rows[r[real]].tolist(), cols[c[real]].tolist()):
                 chosen.append(table.pair_index(p, t))
-    chosen = np.array(chosen, dtype=np.int64)
-    parity = default_parity(focal_plane, targets, positioner[chosen], target[chosen],
-                            table.parities[chosen])
+    picked = np.array(chosen, dtype=np.int64)
+    parity = default_parity(focal_plane, targets, positioner[picked], target[picked],
+                            table.parities[picked])
     return Assignment.from_pairs(focal_plane, targets,
-                                 zip(positioner[chosen], target[chosen]), parity,
+                                 zip(positioner[picked], target[picked]), parity,
                                  method="matching")

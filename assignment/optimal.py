@@ -16,7 +16,10 @@ import time
 import numpy as np
 
 from assignment.conflicts import (
-    Options, check_parities, conflict_structure, reachable_options,
+    Options,
+    check_parities,
+    conflict_structure,
+    reachable_options,
 )
 from assignment.packing import Packing, check_solver, solve
 from assignment.result import Assignment

@@ -23,14 +23,15 @@ def random_assignment(focal_plane: FocalPlane, targets: Targets, *, seed=None,
     >>> from models.targets import random_targets
     >>> plane = hex_focal_plane(7)
     >>> field = random_targets(plane, 7, seed=3)
-    >>> random_assignment(plane, field, seed=1).pairs == random_assignment(plane, field, seed=1).pairs
+    >>> first = random_assignment(plane, field, seed=1)
+    >>> first.pairs == random_assignment(plane, field, seed=1).pairs
     True
     """
     rng = np.random.default_rng(seed)
     table = reachability if reachability is not None else focal_plane.reachability(targets)
     free = np.ones(focal_plane.n_positioners, dtype=bool)
     offsets, candidates_of = table.target_offsets, table.positioner
-    chosen = []
+    chosen: list[int] = []
     for t in priority_order(targets.priority, rng).tolist():
         pairs = np.arange(offsets[t], offsets[t + 1])
         pairs = pairs[free[candidates_of[pairs]]]
@@ -39,8 +40,8 @@ def random_assignment(focal_plane: FocalPlane, targets: Targets, *, seed=None,
         k = int(pairs[rng.integers(pairs.size)])
         free[candidates_of[k]] = False
         chosen.append(k)
-    chosen = np.array(chosen, dtype=np.int64)
-    positioner, target = table.positioner[chosen], table.target[chosen]
-    parity = default_parity(focal_plane, targets, positioner, target, table.parities[chosen])
+    picked = np.array(chosen, dtype=np.int64)
+    positioner, target = table.positioner[picked], table.target[picked]
+    parity = default_parity(focal_plane, targets, positioner, target, table.parities[picked])
     return Assignment.from_pairs(focal_plane, targets, zip(positioner, target), parity,
                                  method="random")

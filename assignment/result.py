@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable
 
 import numpy as np
 
@@ -78,7 +78,7 @@ class Assignment:
     @classmethod
     def from_pairs(cls, focal_plane: FocalPlane, targets: Targets,
                    pairs: Iterable[tuple[int, int]], parity=None,
-                   method: str = "manual", options: dict | None = None) -> "Assignment":
+                   method: str = "manual", options: dict | None = None) -> Assignment:
         """Build and check an assignment from ``(positioner, target)`` pairs.
 
         ``parity`` is one ±1 per pair (or None: :func:`default_parity`). Raises ValueError

@@ -67,14 +67,15 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
         pose = target_poses(focal_plane, targets, option_p, np.full(option_p.size, t),
                             option_sign)
         # every (option, neighbour) pair at once, the neighbour placed or at home
-        owner, other = [], []
+        owners: list[int] = []
+        others: list[int] = []
         for o, p in enumerate(option_p.tolist()):
             around = focal_plane.neighbours_of(p)
-            owner.extend([o] * around.size)
-            other.extend(around.tolist())
+            owners.extend([o] * around.size)
+            others.extend(around.tolist())
         clear = np.ones(len(options), dtype=bool)
-        if owner:
-            owner, other = np.array(owner), np.array(other)
+        if owners:
+            owner, other = np.array(owners), np.array(others)
             hit = collides(spec, centers[option_p[owner]], pose[owner], centers[other],
                            final_pose[other])
             clear[owner[hit]] = False
@@ -89,10 +90,10 @@ def target_based(focal_plane: FocalPlane, targets: Targets, *, seed=None,
         chosen.append((p, t))
         chosen_parity.append(int(option_sign[o]))
         for k in table.pairs_of_positioner(p).tolist():
-            other = int(table.target[k])
-            if not done[other]:
-                candidates[other] -= 1
-                heapq.heappush(heap, (-int(targets.priority[other]), int(candidates[other]),
-                                      int(rank[other]), other))
+            rival = int(table.target[k])
+            if not done[rival]:
+                candidates[rival] -= 1
+                heapq.heappush(heap, (-int(targets.priority[rival]), int(candidates[rival]),
+                                      int(rank[rival]), rival))
     return Assignment.from_pairs(focal_plane, targets, chosen, np.array(chosen_parity),
                                  method="target_based")

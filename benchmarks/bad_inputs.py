@@ -118,7 +118,7 @@ def api(call: Callable[[], object]) -> Outcome:
 def _gen(text: str | bytes, expect: str, name: str) -> Case:
     def run(scratch: Path) -> Outcome:
         bad = scratch / "bad.gen"
-        (bad.write_bytes if isinstance(text, bytes) else bad.write_text)(text)  # type: ignore[operator]
+        bad.write_bytes(text if isinstance(text, bytes) else text.encode())
         (scratch / "spec.gen").write_text(SPEC)
         return cli(["synth", "bad.gen", "spec.gen"], scratch)
     return Case("gen file", name, expect, run)
@@ -252,6 +252,9 @@ OPTION_CASES = [
     _option(["states", "--populations", "100000000", "--scenarios", "1"],
             "populations: the number of positioners must be in [1, 100,000]",
             "--populations 100000000"),
+    _option(["states", *STUDY, "--targets-per-positioner", "1e9"],
+            "1e+09 × 2 positioners is more than 10,000,000 targets",
+            "--targets-per-positioner 1e9"),
     _option(["states", "--populations", "0"], "--populations: 0 must be at least 1",
             "--populations 0"),
     _option(["states", "--scenarios", "0"], "--scenarios: 0 must be at least 1",
@@ -359,14 +362,17 @@ def _api_cases() -> list[Case]:
              "dt must be a positive finite number"),
         _api("simulate with a NaN target pose", lambda: simulate(plane, nan_pose, t_max=1),
              "ValueError", "positioners [0] have non-finite target poses"),
-        _api("hex_focal_plane(2.5)", lambda: hex_focal_plane(2.5), "ValueError",
-             "must be a whole number, got 2.5"),
-        _api("hex_focal_plane('7')", lambda: hex_focal_plane("7"), "ValueError",
-             "must be a whole number, got '7'"),
+        _api("hex_focal_plane(2.5)",
+             lambda: hex_focal_plane(2.5),  # type: ignore[arg-type]
+             "ValueError", "must be a whole number, got 2.5"),
+        _api("hex_focal_plane('7')",
+             lambda: hex_focal_plane("7"),  # type: ignore[arg-type]
+             "ValueError", "must be a whole number, got '7'"),
         _api("hex_focal_plane(10**8)", lambda: hex_focal_plane(10**8), "ValueError",
              "must be in [1, 100,000]"),
-        _api("random_targets(plane, 2.5)", lambda: random_targets(plane, 2.5), "ValueError",
-             "must be a whole number of targets, got 2.5"),
+        _api("random_targets(plane, 2.5)",
+             lambda: random_targets(plane, 2.5),  # type: ignore[arg-type]
+             "ValueError", "must be a whole number of targets, got 2.5"),
         _api("StatesStudy(seed=-1)", lambda: StatesStudy(seed=-1), "ValueError",
              "seed must be a whole number"),
         _api("HybridStudy(t_max_s=inf)", lambda: HybridStudy(t_max_s=math.inf), "ValueError",

@@ -34,16 +34,18 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment import (  # noqa: E402
-    ASSIGNERS, assign, assignment_metrics, final_pose_collisions, resolve_final_collisions,
+    ASSIGNERS,
+    assign,
+    assignment_metrics,
+    final_pose_collisions,
+    resolve_final_collisions,
 )
 from assignment.packing import SOLVERS  # noqa: E402
+from benchmarks.child import in_child  # noqa: E402
 from fibersct.scenarios import FIELDS  # noqa: E402
 from models import hex_focal_plane, random_targets  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from child import in_child  # noqa: E402
-
-VARIANTS = {name: (name, {}) for name in ASSIGNERS}
+VARIANTS: dict[str, tuple[str, dict]] = {name: (name, {}) for name in ASSIGNERS}
 VARIANTS["oas:exact"] = ("oas", {"criterion": "exact"})   # eq. MD kept incrementally, O(n·k)
 VARIANTS["oas:base"] = ("oas", {"numerator": "base"})
 

@@ -30,15 +30,18 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
+from benchmarks.peer import (  # noqa: E402
+    faudes,
+    faudes_sync,
+    peak_added,
+    to_faudes,  # noqa: E402
+)
+from benchmarks.peer import faudes_supcon as _faudes_supcon
 from models import hex_focal_plane  # noqa: E402
 from models.automata import positioner_automaton  # noqa: E402
 from models.collisions import collision_mask, collision_spec  # noqa: E402
 from models.coordination import coordination_supervisor  # noqa: E402
 from supervisor import StateLimitError, supcon  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from peer import faudes, faudes_supcon as _faudes_supcon, faudes_sync, peak_added  # noqa: E402
-from peer import to_faudes  # noqa: E402
 
 
 def faudes_supcon(plants, specs):

@@ -33,11 +33,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from benchmarks.peer import faudes, faudes_supcon, faudes_sync, peak_added, to_faudes  # noqa: E402
 from supervisor import Automaton, minimize, supcon, sync  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from peer import faudes, faudes_supcon, faudes_sync, peak_added, to_faudes  # noqa: E402
-
 
 # -- models -----------------------------------------------------------------------------
 
@@ -122,7 +119,8 @@ def run(args) -> list[dict]:
         history: dict = {}
         for n in sizes:
             plants, specs = FAMILIES[family](n)
-            cases = [("sync", lambda: sync(plants), None), ("supcon", lambda: supcon(plants, specs), None)]
+            cases = [("sync", lambda: sync(plants), None),
+                     ("supcon", lambda: supcon(plants, specs), None)]
             peer_plants = [to_faudes(p) for p in plants] if peer_alive else None
             peer_specs = [to_faudes(s) for s in specs] if peer_alive else None
             ours_sup = theirs_sup = None

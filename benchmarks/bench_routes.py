@@ -29,13 +29,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
+from benchmarks.child import in_child  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
 from models.coordination import coordination_supervisor  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 from models.plans import replay_plan  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from child import in_child  # noqa: E402
 
 MODELS = ("path", "routes")
 
@@ -75,6 +73,13 @@ def hybrid_row(n, seed) -> dict:
     result = simulate(plane, a, t_max=30.0, seed=seed, direction="reverse")
     return dict(converged=int(np.count_nonzero(result.converged)), n=a.n_assigned,
                 plan_s=result.time_s, collisions=result.collisions)
+
+
+def _hybrid_summary(runs: list[dict], n: int) -> str:
+    plan = statistics.median(h["plan_s"] for h in runs)
+    return (f"{n} positioners: complete in {sum(h['converged'] == h['n'] for h in runs)} of "
+            f"{len(runs)}, plan {plan:.2f} s median, collisions "
+            f"{sum(h['collisions'] for h in runs)}")
 
 
 def main(argv=None) -> int:
@@ -124,15 +129,9 @@ def main(argv=None) -> int:
                          f"{sum(r['status'] in ('timeout', 'over_limit') for r in mine)} | "
                          f"{statistics.median(r['seconds'] for r in mine):.1f} | {ratio} | "
                          f"{sum(r['status'] == 'ok' for r in complete)} of {len(complete)} |")
-    mine = [h for h in hybrid]
     lines.append("")
     lines.append("Reverse hybrid planner on the same planes: "
-                 + "; ".join(f"{n} positioners: complete in "
-                             f"{sum(h['converged'] == h['n'] for h in mine if h['n_pos'] == n)}"
-                             f" of {sum(h['n_pos'] == n for h in mine)}, plan "
-                             f"{statistics.median(h['plan_s'] for h in mine if h['n_pos'] == n):.2f}"
-                             " s median, collisions "
-                             f"{sum(h['collisions'] for h in mine if h['n_pos'] == n)}"
+                 + "; ".join(_hybrid_summary([h for h in hybrid if h["n_pos"] == n], n)
                              for n in args.sizes))
     print("\n".join(lines[-(len(args.sizes) * len(MODELS) + 4):]))
     if args.markdown:

@@ -29,14 +29,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
+from benchmarks.peer import peak_added  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
 from models.automata import one_phase_abstraction, positioner_automaton  # noqa: E402
 from models.collisions import collision_mask  # noqa: E402
 from models.coordination import conflict_order, coordination_supervisor  # noqa: E402
 from supervisor.symbolic import symbolic_supcon  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from peer import peak_added  # noqa: E402
 
 
 def run_one_phase(case: dict) -> dict:

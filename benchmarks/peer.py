@@ -13,6 +13,7 @@ import ctypes.util
 import gc
 import time
 from pathlib import Path
+from typing import Any
 
 try:
     import faudes
@@ -20,6 +21,7 @@ try:
 except ImportError:
     faudes = None
 
+_malloc_trim: Any
 try:
     _malloc_trim = ctypes.CDLL(ctypes.util.find_library("c")).malloc_trim
 except (OSError, AttributeError, TypeError):

@@ -21,13 +21,21 @@ from fibersct.report import format_summary, format_table, write_summary
 from fibersct.results import ResultsDirectory, StudyError
 from fibersct.runner import default_jobs, run_tasks, stopping_on_signals
 from fibersct.scenarios import (
-    DEFAULT_ASSIGNERS, FIELDS, FINAL_COLLISIONS, HybridStudy, StatesStudy,
+    DEFAULT_ASSIGNERS,
+    FIELDS,
+    FINAL_COLLISIONS,
+    HybridStudy,
+    StatesStudy,
 )
 from models.automata import MODELS
 from models.hybrid import DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
 from supervisor.budget import (
-    ENVIRONMENT_VARIABLE, MEMORY_FRACTION, format_size, memory_budget, parse_size,
+    ENVIRONMENT_VARIABLE,
+    MEMORY_FRACTION,
+    format_size,
+    memory_budget,
+    parse_size,
     set_memory_budget,
 )
 
@@ -52,7 +60,7 @@ def _synth(args: argparse.Namespace) -> int:
         sup = supervisor.supcon(plants, specs, max_states=args.max_states)
         seconds = time.perf_counter() - started
         states, transitions = sup.n_states, sup.n_transitions
-    if args.minimize:
+    if args.minimize and sup is not None:
         sup = supervisor.minimize(sup)
         states, transitions = sup.n_states, sup.n_transitions
     row = {
@@ -69,7 +77,7 @@ def _synth(args: argparse.Namespace) -> int:
     }
     if nodes is not None:
         row["bdd_nodes"] = nodes
-    if args.output:
+    if args.output and sup is not None:
         supervisor.write_gen(sup.renamed("supervisor"), args.output)
         row["output"] = str(args.output)
     if args.format == "json":
@@ -205,6 +213,13 @@ def _run_study(args, study, store: ResultsDirectory, out: Path) -> int:
     except StudyError:  # the run could not start (an unreachable scheduler): exit 2
         progress.close()
         raise
+    except MemoryError:
+        progress.close()
+        print(f"fibersct {args.command}: error: a task ran out of memory outside the "
+              f"supervisor's budget; {len(store.done)} of {len(tasks)} tasks are saved in "
+              f"{store.results_file}; use fewer --jobs or smaller --populations",
+              file=sys.stderr)
+        return 2
     except Exception as error:  # a worker died or a task failed: what finished is saved
         progress.close()
         print(f"fibersct {args.command}: error: {type(error).__name__}: {error}; "

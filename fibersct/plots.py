@@ -49,7 +49,8 @@ def schedule_poses(focal_plane: FocalPlane, schedule) -> tuple[list[np.ndarray],
     owner = {e: i for i, a in automata.items() for e in a.automaton.events}
     state = {i: a.home_state for i, a in automata.items()}
     poses = np.array(focal_plane.home_poses, dtype=float)
-    frames, moving = [poses.copy()], [set()]
+    frames = [poses.copy()]
+    moving: list[set] = [set()]
     for event in schedule.events:
         i = owner[event]
         a = automata[i].automaton

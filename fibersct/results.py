@@ -135,8 +135,8 @@ class ResultsDirectory:
         try:
             text = data.decode("utf-8")
         except UnicodeDecodeError as error:
-            line = data[:error.start].count(b"\n") + 1
-            raise StudyError(f"{self.results_file}:{line}: not UTF-8 text (byte "
+            bad_line = data[:error.start].count(b"\n") + 1
+            raise StudyError(f"{self.results_file}:{bad_line}: not UTF-8 text (byte "
                              f"0x{data[error.start]:02x}); the file is damaged: fix or "
                              "remove that line, or --force to start over") from None
         lines = text.split("\n")

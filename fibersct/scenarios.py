@@ -12,8 +12,10 @@ apart from the fields that measure wall time (:data:`TIMING_FIELDS`).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
 
@@ -22,14 +24,15 @@ from models.automata import MODELS
 from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, check_positioners, hex_focal_plane
 from models.hybrid import DIRECTIONS, simulate
-from models.targets import Targets, clustered_targets, random_targets
+from models.targets import MAX_TARGETS, Targets, clustered_targets, random_targets
 
 FINAL_COLLISIONS = ("keep", "resolve")
 """What a task does with assigned final poses that collide: coordinate them as they are
 (``keep``, the paper's protocol), or repair the assignment first, keeping the most priority
 (:func:`~assignment.feasibility.resolve_final_collisions`)."""
 
-FIELDS = {"uniform": random_targets, "clustered": clustered_targets}
+FIELDS: dict[str, Callable[..., Targets]] = {"uniform": random_targets,
+                                             "clustered": clustered_targets}
 """Target distributions: uniform over the workspaces, or Gaussian clusters over a uniform
 background (:func:`~models.targets.clustered_targets`)."""
 
@@ -75,6 +78,7 @@ def scenario_field(study, population: int, scenario: int) -> tuple[FocalPlane, T
 
 @dataclass(frozen=True)
 class _Study:
+    COMMAND: ClassVar[str] = ""
     populations: tuple[int, ...]
     scenarios: int
     assigners: tuple[str, ...] = DEFAULT_ASSIGNERS
@@ -100,6 +104,10 @@ class _Study:
                              f"{', '.join(ASSIGNERS)}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a whole number ≥ 0, got {self.seed!r}")
+        if self.targets_per_positioner * max(populations) > MAX_TARGETS:
+            raise ValueError(f"targets per positioner: {self.targets_per_positioner:g} × "
+                             f"{max(populations):,} positioners is more than {MAX_TARGETS:,} "
+                             "targets")
         if not (self.targets_per_positioner > 0 and np.isfinite(self.targets_per_positioner)):
             raise ValueError(f"targets per positioner must be positive, got "
                              f"{self.targets_per_positioner}")
@@ -228,7 +236,8 @@ class HybridStudy(_Study):
             population=task.population, scenario=task.scenario, assigner=task.assigner,
             assigned=assigned.n_assigned, coordinated=coordinated.n_assigned,
             clear_finals=int(np.count_nonzero(clear & coordinated.assigned)),
-            given_up=int(np.count_nonzero(result.dropped)), converged=converged,
+            given_up=0 if result.dropped is None else int(np.count_nonzero(result.dropped)),
+            converged=converged,
             convergence_rate=result.convergence_rate,
             convergence_of_assigned=converged / assigned.n_assigned if assigned.n_assigned
             else 1.0, deadlocks=result.deadlocks,

@@ -253,16 +253,17 @@ def _grid_automaton(i: int, home: np.ndarray, target: np.ndarray, resolution_deg
         return a * (kb + 1) + b
 
     waypoints = np.array([(x, y) for x in a_values for y in b_values], dtype=float)
-    segments, labels = [], []
+    pairs: list[tuple[int, int]] = []
+    labels: list[str] = []
     for a in range(ka + 1):
         for b in range(kb + 1):
             if a < ka:
-                segments.append((waypoint(a, b), waypoint(a + 1, b)))
+                pairs.append((waypoint(a, b), waypoint(a + 1, b)))
                 labels.append("a")
             if b < kb:
-                segments.append((waypoint(a, b), waypoint(a, b + 1)))
+                pairs.append((waypoint(a, b), waypoint(a, b + 1)))
                 labels.append("b")
-    segments = np.array(segments, dtype=np.int64).reshape(-1, 2)
+    segments = np.array(pairs, dtype=np.int64).reshape(-1, 2)
     w, s = waypoints.shape[0], segments.shape[0]
     arrive = f"arrive_{i}"
     triples, state_region, move = [], list(range(w)), [(-1, -1)] * w
@@ -288,8 +289,11 @@ def default_routes(home, target) -> list[np.ndarray]:
 
     Examples
     --------
-    >>> [r.tolist() for r in default_routes([0.0, -180.0], [60.0, -90.0])]
-    [[[0.0, -180.0], [60.0, -90.0]], [[0.0, -180.0], [60.0, -180.0], [60.0, -90.0]], [[0.0, -180.0], [0.0, -90.0], [60.0, -90.0]]]
+    >>> for route in default_routes([0.0, -180.0], [60.0, -90.0]):
+    ...     print(route.tolist())
+    [[0.0, -180.0], [60.0, -90.0]]
+    [[0.0, -180.0], [60.0, -180.0], [60.0, -90.0]]
+    [[0.0, -180.0], [0.0, -90.0], [60.0, -90.0]]
     """
     home, target = np.asarray(home, dtype=float), np.asarray(target, dtype=float)
     return [np.array([home, target]),
@@ -339,7 +343,8 @@ def _routes_automaton(i: int, home: np.ndarray, target: np.ndarray, resolution_d
     are the waypoints, then a forward and a backward moving state per segment."""
     if np.abs(target - home).max() <= _SAME_POSE_DEG:
         return _path_automaton(i, home, target, resolution_deg)
-    interior, chains = [], []
+    interior: list = []
+    chains: list = []
     for route in routes:
         legs = []
         for a, b in zip(route[:-1], route[1:]):

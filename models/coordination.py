@@ -1,11 +1,11 @@
 """The coordination supervisor of an assigned focal plane, its schedule, and its replay.
 
 The supervisor is ``supcon(positioner automata, collision specs)`` computed per connected
-component of the conflict graph (the pair specifications enter as state-pair exclusions,
-equal to the :func:`~models.collisions.collision_spec` automata but cheaper to compose) (assigned positioners; an edge where a pair specification
-forbids something). Components share no event and no constraint, so the whole plane's
-supervisor is their product: its state count is the product of theirs and its transition
-count ``Σ_c T_c · Π_{d≠c} S_d`` (exact Python integers).
+component of the conflict graph (assigned positioners; an edge where a pair specification
+forbids something). The pair specifications enter as state-pair exclusions, equal to the
+:func:`~models.collisions.collision_spec` automata but cheaper to compose. Components share
+no event and no constraint, so the whole plane's supervisor is their product: its state count
+is the product of theirs and its transition count ``Σ_c T_c · Π_{d≠c} S_d`` (exact Python integers).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import math
 import time
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import networkx as nx
 import numpy as np
@@ -48,7 +49,7 @@ class ComponentResult:
     seconds: float
     status: str                      # "ok", "empty" or "over_limit"
     reason: str = ""
-    supervisor: object = field(default=None, repr=False)  # Automaton or SymbolicSupervisor
+    supervisor: Any = field(default=None, repr=False)  # Automaton or SymbolicSupervisor
     engine: str = "explicit"
     nodes: int = 0                   # BDD nodes of a symbolic supervisor
 

@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
-from models.tables import read_xy_csv
 from models.geometry import PAPER, PositionerSpec, forward_kinematics, home_pose, reachable
+from models.tables import read_xy_csv
 
 if TYPE_CHECKING:
     from models.targets import Targets
@@ -157,7 +157,7 @@ class FocalPlane:
         return int(self.centers.shape[0])
 
     @classmethod
-    def from_csv(cls, path: str | Path, spec: PositionerSpec = PAPER) -> "FocalPlane":
+    def from_csv(cls, path: str | Path, spec: PositionerSpec = PAPER) -> FocalPlane:
         """Read positioner centres from a CSV file with columns ``x_mm, y_mm`` (or ``x, y``)."""
         xy, _ = read_xy_csv(path)
         return cls(xy, spec)
@@ -180,7 +180,7 @@ class FocalPlane:
 
     @cached_property
     def _neighbour_lists(self) -> tuple[np.ndarray, ...]:
-        lists = [[] for _ in range(self.n_positioners)]
+        lists: list[list[int]] = [[] for _ in range(self.n_positioners)]
         for i, j in self.neighbours.tolist():
             lists[i].append(j)
             lists[j].append(i)
@@ -202,7 +202,7 @@ class FocalPlane:
                                         self.home_poses[:, 1])
         return _readonly(ferrule)
 
-    def reachability(self, targets: "Targets | np.ndarray") -> Reachability:
+    def reachability(self, targets: Targets | np.ndarray) -> Reachability:
         """The table of reachable (positioner, target) pairs with their parities.
 
         Vectorized: a KD-tree finds the pairs within the outer reach, the inverse kinematics of

@@ -24,7 +24,9 @@ import shapely
 
 __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
-    "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points", "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose", "joint_speeds_deg_s",
+    "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points",
+    "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose",
+    "joint_speeds_deg_s",
     "move_seconds",
 ]
 

@@ -33,11 +33,15 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models.focal_plane import FocalPlane
-from models.placement import place_given_up
 from models.geometry import (
-    arm_segments, clearance, collides, forward_kinematics, joint_speeds_deg_s,
+    arm_segments,
+    clearance,
+    collides,
+    forward_kinematics,
+    joint_speeds_deg_s,
     segments_clearance,
 )
+from models.placement import place_given_up
 
 __all__ = ["APPROACHES", "DIRECTIONS", "HybridResult", "simulate"]
 
@@ -549,7 +553,7 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
             for p in np.flatnonzero(onset).tolist():
                 collision_pairs.append((t, int(i_of[p]), int(j_of[p])))
             colliding = hit
-        if record:
+        if trajectory is not None:
             trajectory.append(q.copy())
     _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
     at_goal = np.hypot(*(ferrule - target_ferrule).T) <= field.tolerance_mm
@@ -598,7 +602,7 @@ def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
     segments = arm_segments(spec, centers, proposal[:, 0], proposal[:, 1])
     now = segments_clearance(spec, segments[ci], segments[cj])
     held = np.zeros(centers.shape[0], dtype=bool)   # positioners already sent back
-    for attempt in range(8):
+    for _ in range(8):
         after[candidates] = now
         bad = (now < d_c) & (now < before[candidates])
         if not bad.any():

@@ -26,7 +26,8 @@ def read_xy_csv(path: str | Path, extra: tuple[str, ...] = ()) -> tuple[np.ndarr
         if columns is None:
             raise ValueError(f"{path}: missing columns: need x_mm and y_mm (or x and y), "
                              f"found {header}")
-        xy, found = [], {name: [] for name in extra if name in header}
+        xy: list = []
+        found: dict[str, list[str]] = {name: [] for name in extra if name in header}
         for row_number, row in enumerate(reader, start=2):  # row 1 is the header
             try:
                 xy.append((float(row[columns[0]]), float(row[columns[1]])))

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -67,7 +68,7 @@ class Targets:
         return f"Targets({len(self)} targets)"
 
     @classmethod
-    def from_csv(cls, path: str | Path) -> "Targets":
+    def from_csv(cls, path: str | Path) -> Targets:
         """Read a field from CSV: columns ``x_mm, y_mm`` (or ``x, y``) and optional ``priority``.
 
         A malformed value raises ValueError naming the file and row.
@@ -108,11 +109,16 @@ def _priority_weights(priorities) -> np.ndarray:
     return weights / weights.sum()
 
 
+MAX_TARGETS = 10_000_000
+"""The largest field drawn (a survey field holds thousands): a bigger count is a mistake,
+refused before it takes the memory."""
+
+
 def _check_count(n, name: str = "n") -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
         raise ValueError(f"{name} must be a whole number of targets, got {n!r}")
-    if n < 0:
-        raise ValueError(f"{name} must be non-negative, got {n}")
+    if not 0 <= n <= MAX_TARGETS:
+        raise ValueError(f"{name} must be in [0, {MAX_TARGETS:,}] targets, got {n:,}")
     return int(n)
 
 
@@ -126,7 +132,7 @@ def _in_workspace(spec, centers: cKDTree, points: np.ndarray) -> np.ndarray:
     return inside
 
 
-def _sample(focal_plane: "FocalPlane", n: int, draw) -> np.ndarray:
+def _sample(focal_plane: FocalPlane, n: int, draw) -> np.ndarray:
     """``n`` points from ``draw(size)`` (an (size, 2) sampler), keeping those in a
     workspace: rejection sampling in batches."""
     points = np.zeros((0, 2))
@@ -138,7 +144,7 @@ def _sample(focal_plane: "FocalPlane", n: int, draw) -> np.ndarray:
     return points[:n]
 
 
-def random_targets(focal_plane: "FocalPlane", n: int, seed=None,
+def random_targets(focal_plane: FocalPlane, n: int, seed=None,
                    priorities: int | Sequence[float] = 5) -> Targets:
     """A seeded field of ``n`` targets, uniform over the union of the positioners' workspaces.
 
@@ -173,7 +179,7 @@ def random_targets(focal_plane: "FocalPlane", n: int, seed=None,
     return Targets(points, priority.astype(np.int64))
 
 
-def _bounding_box(focal_plane: "FocalPlane") -> tuple[np.ndarray, np.ndarray]:
+def _bounding_box(focal_plane: FocalPlane) -> tuple[np.ndarray, np.ndarray]:
     reach = focal_plane.spec.r_max_mm
     return focal_plane.centers.min(axis=0) - reach, focal_plane.centers.max(axis=0) + reach
 
@@ -182,7 +188,7 @@ CLUSTER_SIGMA_MM = 12.0
 """Default spread of a cluster: half a MOONS pitch, so a cluster crowds a few positioners."""
 
 
-def clustered_targets(focal_plane: "FocalPlane", n: int, seed=None, *,
+def clustered_targets(focal_plane: FocalPlane, n: int, seed=None, *,
                       clusters: int | None = None, cluster_fraction: float = 0.6,
                       sigma_mm: float = CLUSTER_SIGMA_MM,
                       priorities: int | Sequence[float] = 5) -> Targets:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Hashable, Iterable, Iterator, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from supervisor.encoding import ProductStates
 from supervisor.errors import ModelError
@@ -121,7 +122,7 @@ class Automaton:
         self._init = init
         self._state_labels = state_labels
         self._product_states = product_states
-        self._table = None
+        self._table: np.ndarray | None = None
         self._name = str(name)
 
     @staticmethod
@@ -142,7 +143,7 @@ class Automaton:
         *,
         states: Iterable[Hashable] | None = None,
         name: str = "",
-    ) -> "Automaton":
+    ) -> Automaton:
         """Build an automaton from ``(source, event, destination)`` triples.
 
         Parameters
@@ -198,7 +199,8 @@ class Automaton:
         uncontrollable_names = [str(e) for e in (uncontrollable or ())]
         clash = set(controllable_names) & set(uncontrollable_names)
         if clash:
-            raise ModelError(f"events declared both controllable and uncontrollable: {sorted(clash)}")
+            raise ModelError("events declared both controllable and uncontrollable: "
+                             f"{sorted(clash)}")
 
         if states is not None:
             state_list = list(dict.fromkeys(states))
@@ -215,7 +217,7 @@ class Automaton:
                 seen.setdefault(s)
                 seen.setdefault(d)
             if all(isinstance(s, (int, np.integer)) and not isinstance(s, bool) for s in seen):
-                state_list = sorted(seen)
+                state_list = sorted(seen)  # type: ignore[type-var]  # ints, checked above
             else:
                 state_list = list(seen)
             index = {s: i for i, s in enumerate(state_list)}
@@ -251,10 +253,11 @@ class Automaton:
                    state_labels=labels, name=name)
 
     @classmethod
-    def empty(cls, events: Sequence[str] = (), controllable: Sequence[bool] = ()) -> "Automaton":
+    def empty(cls, events: Sequence[str] = (), controllable: ArrayLike = ()) -> Automaton:
         """The automaton with no state (empty language) over the given alphabet."""
+        nothing = np.zeros(0, np.int32)
         return cls(0, events, np.asarray(controllable, bool).reshape(-1),
-                   [], [], [], np.zeros(0, bool), -1)
+                   nothing, nothing, nothing, np.zeros(0, bool), -1)
 
     # -- sizes and alphabets -----------------------------------------------------------
 
@@ -346,7 +349,7 @@ class Automaton:
             return self._state_labels.index(str(label))
         raise ModelError(f"{label!r} is not a state of the automaton")
 
-    def transitions(self) -> Iterator[tuple[str | int, str, str | int]]:
+    def transitions(self) -> Iterator[tuple[Hashable, str, Hashable]]:
         """The triples with state labels (numbers when unlabelled) and event names."""
         for s, e, d in zip(self._src.tolist(), self._event.tolist(), self._dst.tolist()):
             yield (self._label(self._state_labels, s), self._events[e],
@@ -362,7 +365,7 @@ class Automaton:
 
     # -- derived automata ----------------------------------------------------------------
 
-    def restrict(self, keep: np.ndarray) -> "Automaton":
+    def restrict(self, keep: np.ndarray) -> Automaton:
         """The sub-automaton on the states where ``keep`` is true (renumbered in order).
 
         Transitions with an end outside ``keep`` are dropped; the result is empty when the
@@ -385,7 +388,7 @@ class Automaton:
             name=self._name, presorted=True, check=False,
         )
 
-    def with_events(self, events: Iterable[str], controllable: Iterable[bool]) -> "Automaton":
+    def with_events(self, events: Iterable[str], controllable: Iterable[bool]) -> Automaton:
         """The same automaton over a larger alphabet (new events appended, no transitions)."""
         names, flags = list(self._events), list(self._controllable)
         for e, c in zip(events, controllable):
@@ -396,12 +399,14 @@ class Automaton:
                 continue
             names.append(e)
             flags.append(bool(c))
-        return Automaton(self._n_states, names, flags, self._src, self._event, self._dst,
+        return Automaton(self._n_states, names, np.array(flags, bool),
+                         self._src, self._event, self._dst,
                          self._marked, self._init, state_labels=self._state_labels,
                          product_states=self._product_states, name=self._name, presorted=True,
                          check=False)
 
-    def selfloop(self, events: Iterable[str], controllable: Iterable[bool] | None = None) -> "Automaton":
+    def selfloop(self, events: Iterable[str],
+                 controllable: Iterable[bool] | None = None) -> Automaton:
         """Add a self-loop on each given event at every state (TCT's ``selfloop``).
 
         Events not yet in the alphabet are added, uncontrollable unless ``controllable`` says
@@ -421,7 +426,7 @@ class Automaton:
                          self._init, state_labels=self._state_labels,
                          product_states=self._product_states, name=self._name)
 
-    def renamed(self, name: str) -> "Automaton":
+    def renamed(self, name: str) -> Automaton:
         """The same automaton with another name."""
         return Automaton(self._n_states, self._events, self._controllable, self._src,
                          self._event, self._dst, self._marked, self._init,

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from supervisor.automaton import Automaton
-from supervisor.encoding import ProductStates, StateCoder, code_index
 from supervisor.budget import StateBudget
+from supervisor.encoding import ProductStates, StateCoder, code_index
 from supervisor.errors import ModelError
 
 __all__ = ["sync", "product", "compose", "Composition", "union_alphabet"]

@@ -83,7 +83,7 @@ class ProductStates:
     coder: StateCoder
     codes: np.ndarray
 
-    def take(self, indices: np.ndarray) -> "ProductStates":
+    def take(self, indices: np.ndarray) -> ProductStates:
         return ProductStates(self.coder, self.codes[indices])
 
     def tuples(self) -> np.ndarray:

@@ -54,7 +54,8 @@ def _tokens(text: str, path: str) -> list[_Token]:
                 parts = body.split(None, 1)
                 if not parts:
                     raise FormatError(path, line, f"malformed tag {value!r}")
-                attrs = dict(re.findall(r'(\w+)\s*=\s*"([^"]*)"', parts[1] if len(parts) > 1 else ""))
+                attrs = dict(re.findall(r'(\w+)\s*=\s*"([^"]*)"',
+                                        parts[1] if len(parts) > 1 else ""))
                 tokens.append(_Token("empty" if empty else "begin", parts[0], line, attrs))
         elif kind == "string":
             tokens.append(_Token("string", value[1:-1], line))
@@ -97,7 +98,7 @@ class _Reader:
             return []
         if token.kind != "begin" or token.value != name:
             raise self.error(f"missing section <{name}> (found {token.value!r})", token)
-        body = []
+        body: list[_Token] = []
         while True:
             token = self.next()
             if token.kind == "end" and token.value == name:
@@ -117,7 +118,8 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
     if head.kind != "begin" or head.value not in ("Generator", "System"):
         raise reader.error(f"expected <Generator>, found {head.value!r}", head)
     name = (head.attrs or {}).get("name", "")
-    if reader.peek() is not None and reader.peek().kind == "string":
+    following = reader.peek()
+    if following is not None and following.kind == "string":
         name = reader.next().value
 
     # alphabet and flags
@@ -166,9 +168,9 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
                     or body[i + 3].kind != "end"
                     or int(body[i + 1].value) > int(body[i + 2].value)):
                 raise reader.error("malformed <Consecutive> range", token)
-            first, last = int(body[i + 1].value), int(body[i + 2].value)
-            budget.check(len(state_name) + last - first + 1)
-            for index in range(first, last + 1):
+            low, high = int(body[i + 1].value), int(body[i + 2].value)
+            budget.check(len(state_name) + high - low + 1)
+            for index in range(low, high + 1):
                 declare(index, None, body[i + 1])
             i += 4
             continue
@@ -217,23 +219,25 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
     end = reader.next()
     if end.kind != "end" or end.value != head.value:
         raise reader.error(f"expected </{head.value}>, found {end.value!r}", end)
-    if reader.peek() is not None:
-        raise reader.error(f"unexpected {reader.peek().value!r} after </{head.value}>")
+    trailing = reader.peek()
+    if trailing is not None:
+        raise reader.error(f"unexpected {trailing.value!r} after </{head.value}>")
     if len(set(inits)) > 1:
         raise FormatError(path, head.line, "several initial states: a deterministic "
                                            "automaton has one")
 
     order = sorted(state_name)
     position = {index: k for k, index in enumerate(order)}
-    labels = [state_name[index] if state_name[index] is not None else str(index)
+    labels = [str(index) if state_name[index] is None else str(state_name[index])
               for index in order]
     if not inits:  # no initial state: the empty language
         return Automaton.empty(events, controllable).renamed(name)
     marked = np.zeros(len(order), dtype=bool)
     marked[[position[m] for m in marks]] = True
-    src = [position[s] for s, _, _ in triples]
-    dst = [position[d] for _, _, d in triples]
-    return Automaton(len(order), events, controllable, src, [e for _, e, _ in triples], dst,
+    src = np.array([position[s] for s, _, _ in triples], dtype=np.int64)
+    dst = np.array([position[d] for _, _, d in triples], dtype=np.int64)
+    event = np.array([e for _, e, _ in triples], dtype=np.int64)
+    return Automaton(len(order), events, np.array(controllable, bool), src, event, dst,
                      marked, position[inits[0]], state_labels=labels, name=name)
 
 

@@ -13,7 +13,8 @@ from supervisor.errors import ModelError
 __all__ = ["project"]
 
 
-def project(automaton: Automaton, events: Iterable[str], max_states: int | None = None) -> Automaton:
+def project(automaton: Automaton, events: Iterable[str],
+            max_states: int | None = None) -> Automaton:
     """Natural projection P: Σ* → Σo* of the marked and closed languages onto ``events``.
 
     Events outside ``events`` are erased; the result is the deterministic automaton of the
@@ -85,7 +86,9 @@ def _subsets(automaton, names, flags, closure, moves, budget: StateBudget) -> Au
     elements = len(start)  # a subset's members cost memory like transitions do
     subsets = {start: 0}
     queue = [start]
-    src, ev, dst = [], [], []
+    src: list[int] = []
+    ev: list[int] = []
+    dst: list[int] = []
     while queue:
         current = queue.pop()
         successors: dict[int, set[int]] = {}
@@ -103,5 +106,6 @@ def _subsets(automaton, names, flags, closure, moves, budget: StateBudget) -> Au
             ev.append(e)
             dst.append(subsets[target])
     is_marked = np.array([bool(marked[list(s)].any()) for s in subsets], dtype=bool)
-    return Automaton(len(subsets), names, flags, src, ev, dst, is_marked, 0,
+    return Automaton(len(subsets), names, flags, np.array(src, np.int64), np.array(ev, np.int64),
+                     np.array(dst, np.int64), is_marked, 0,
                      name=automaton.name)

@@ -123,7 +123,8 @@ def accessible_mask(automaton: Automaton) -> np.ndarray:
     """Mask of the states reachable from the initial state."""
     if automaton.n_states == 0:
         return np.zeros(0, dtype=bool)
-    return reachable_mask(automaton.n_states, automaton.src, automaton.dst, [automaton.init])
+    return reachable_mask(automaton.n_states, automaton.src, automaton.dst,
+                          np.array([automaton.init]))
 
 
 def coaccessible_mask(automaton: Automaton) -> np.ndarray:

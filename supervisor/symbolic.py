@@ -25,8 +25,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from supervisor.automaton import Automaton
-from supervisor.composition import union_alphabet
 from supervisor.budget import format_size, memory_budget
+from supervisor.composition import union_alphabet
 from supervisor.errors import StateLimitError
 from supervisor.synthesis import synthesis_inputs
 
@@ -290,7 +290,8 @@ class SymbolicSupervisor:
             raise ValueError(f"a state has {len(self.components)} components, got {len(state)}")
         if any(not 0 <= s < a.n_states for s, a in zip(state, self.components)):
             return False
-        return self._problem.bdd.let(self._problem.enc.assignment(state), self._set) == self._problem.bdd.true
+        bdd = self._problem.bdd
+        return bdd.let(self._problem.enc.assignment(state), self._set) == bdd.true
 
     def states(self, max_states: int | None = None) -> list[tuple[int, ...]]:
         """Every state as a tuple of component states, sorted; :class:`StateLimitError`
@@ -353,14 +354,14 @@ class SymbolicSupervisor:
                 raise ValueError("no marked state is reachable")
             layers.append(frontier)
             seen |= frontier
-        goal = self._problem.enc.decode(next(bdd.pick_iter(layers[-1] & p.marked, care_vars=p.current)))
+        goal = p.enc.decode(next(bdd.pick_iter(layers[-1] & p.marked, care_vars=p.current)))
         events: list[str] = []
         for layer in reversed(layers[:-1]):
             cube = bdd.cube(self._problem.enc.assignment(goal))
             for event in p.events:
                 sources = _preimage(bdd, enc, p.owners[event], p.per_event[event], cube) & layer
                 if sources != bdd.false:
-                    goal = self._problem.enc.decode(next(bdd.pick_iter(sources, care_vars=p.current)))
+                    goal = p.enc.decode(next(bdd.pick_iter(sources, care_vars=p.current)))
                     events.append(event)
                     break
         events.reverse()
@@ -428,7 +429,7 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     (6, 8)
     """
     memory = memory_budget()
-    progress = {"where": "encoding the components", "nodes": 0}
+    progress: dict = {"where": "encoding the components", "nodes": 0}
     try:
         return _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
                            progress)
@@ -518,23 +519,23 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
     for name in events:
         grouped[tuple(owners[name])].append(name)
     flag = dict(zip(events, controllable.tolist()))
-    for ks, names in grouped.items():
+    for shared, names in grouped.items():
         relation, uncontrollable = bdd.false, bdd.false
         for name in names:
             relation |= problem.per_event[name]
             if not flag[name]:
                 uncontrollable |= problem.per_event[name]
-        rename = enc.renaming(ks, "x", "y")
+        rename = enc.renaming(shared, "x", "y")
         into = bdd.false
         for k, l, pair in pairs:
-            if k in ks or l in ks:
+            if k in shared or l in shared:
                 into |= bdd.let(rename, pair)
         if into != bdd.false:
             # an uncontrollable move into an excluded pair makes its source bad
-            bad.append(cudd.and_exists(uncontrollable, into, [n for k in ks for n in enc.y[k]]))
+            bad.append(cudd.and_exists(uncontrollable, into, [n for k in shared for n in enc.y[k]]))
             relation &= ~into
             uncontrollable &= ~into
-        problem.groups.append(_Group(list(ks), relation, uncontrollable))
+        problem.groups.append(_Group(list(shared), relation, uncontrollable))
     # groups in variable order: the sets met while saturating group after group then grow
     # along the order, which keeps their BDDs small
     problem.groups.sort(key=lambda g: min(enc.level_of[enc.x[k][0]] for k in g.components))

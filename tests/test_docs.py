@@ -2,8 +2,8 @@
 
 - ``python`` blocks run, page by page in one namespace, in a scratch directory. A line
   ``print(...)  # → text`` promises its output: the printed line must equal ``text`` (or
-  start with it when ``text`` ends with ``…``); a remark in parentheses after the text,
-  ``# → 0.0 (proven optimal)``, is not part of it.
+  start with it when ``text`` ends with ``…``); a remark after a dash, ``# → 0.0 — proven
+  optimal``, is not part of it.
 - ``bash`` blocks run line by line with ``bash -e``, page by page in one scratch directory,
   except the commands of :data:`SKIP` (each with its reason). Every ``fibersct`` study
   command of a page, skipped or not, writes to a directory of its own unless it resumes.
@@ -24,12 +24,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-PROMISE = re.compile(r"#\s*→\s*(.*?)(?:\s+\([^()]*\))?\s*$")
+PROMISE = re.compile(r"#\s*→\s*(.*?)(?:\s+—\s.*)?\s*$")
 BASH_TIMEOUT_S = 300
 
 SKIP = {
     "pip install": "installs the package (CI does that itself)",
     "python -m pytest": "this test suite",
+    "python -m ruff check": "CI runs the lint and type checks itself",
     "python3 -m venv": "creates an environment and installs the package",
     "dask scheduler": "a server that runs until stopped",
     "dask worker": "a server that runs until stopped",

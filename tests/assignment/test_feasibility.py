@@ -6,7 +6,11 @@ import pytest
 from hypothesis import given, settings
 
 from assignment import (
-    ASSIGNERS, Assignment, assign, final_pose_collisions, resolve_final_collisions,
+    ASSIGNERS,
+    Assignment,
+    assign,
+    final_pose_collisions,
+    resolve_final_collisions,
 )
 from assignment.result import target_poses
 from models.focal_plane import FocalPlane, hex_focal_plane

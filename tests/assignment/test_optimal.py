@@ -60,6 +60,16 @@ def _brute_force(plane, field, parities):
                 mine.append((t, pose, travel))
         choices.append(mine)
     best, best_key = None, None
+    clash: dict = {}   # (p, option of p, q, option of q) -> collides: the search meets each
+    # pair of choices many times
+
+    def collide(p, i, q, j):
+        if (p, i, q, j) not in clash:
+            pose_p = home[p] if choices[p][i] is None else choices[p][i][1]
+            pose_q = home[q] if choices[q][j] is None else choices[q][j][1]
+            clash[(p, i, q, j)] = bool(collides(spec, plane.centers[p], pose_p,
+                                                plane.centers[q], pose_q))
+        return clash[(p, i, q, j)]
 
     def search(p, chosen, used):
         nonlocal best, best_key
@@ -70,22 +80,23 @@ def _brute_force(plane, field, parities):
             if best_key is None or key > best_key:
                 best, best_key = list(chosen), key
             return
-        for option in choices[p]:
+        for i, option in enumerate(choices[p]):
             if option is not None and option[0] in used:
                 continue
-            pose = home[p] if option is None else option[1]
             ok = True
             for q in range(p):           # earlier positioners are decided
                 if option is None and chosen[q] is None:
                     continue             # two free positioners: home poses never matter
-                other = home[q] if chosen[q] is None else chosen[q][1]
-                if collides(spec, plane.centers[p], pose, plane.centers[q], other):
+                if collide(p, i, q, picked[q]):
                     ok = False
                     break
             if ok:
+                picked.append(i)
                 search(p + 1, chosen + [option],
                        used | ({option[0]} if option is not None else set()))
+                picked.pop()
 
+    picked: list[int] = []   # the option index chosen for each decided positioner
     search(0, [], set())
     return best_key
 

@@ -4,8 +4,7 @@ import pytest
 from hypothesis import given, settings
 
 from assignment.scenarios import fully_assigned
-from models import hex_focal_plane
-from models import coordination
+from models import coordination, hex_focal_plane
 from models.coordination import conflict_order, coordination_supervisor, replay
 from supervisor import language_equal
 from tests.models.strategies import assigned_planes

@@ -10,8 +10,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from models.geometry import (
-    PAPER, SDSS_V, PositionerSpec, arm_polygons, clearance, collides, forward_kinematics,
-    home_pose, inverse_kinematics, joint_speeds_deg_s, reachable, segment_distance,
+    PAPER,
+    SDSS_V,
+    PositionerSpec,
+    arm_polygons,
+    clearance,
+    collides,
+    forward_kinematics,
+    home_pose,
+    inverse_kinematics,
+    joint_speeds_deg_s,
+    reachable,
+    segment_distance,
 )
 
 coordinate = st.floats(-100, 100, allow_nan=False)

@@ -3,20 +3,26 @@
 import csv
 import io
 import json
-import os
 import math
+import os
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from assignment import assign, resolve_final_collisions
 from fibersct.metrics import METRICS, summarize
 from fibersct.report import format_summary, write_summary
 from fibersct.results import ResultsDirectory, StudyError
 from fibersct.runner import run_tasks
-from assignment import assign, resolve_final_collisions
 from fibersct.scenarios import (
-    TIMING_FIELDS, HybridStudy, StatesStudy, Task, scenario_field, task_seed,
+    TIMING_FIELDS,
+    HybridStudy,
+    StatesStudy,
+    Task,
+    scenario_field,
+    task_seed,
 )
 from models.coordination import coordination_supervisor
 from models.targets import clustered_targets

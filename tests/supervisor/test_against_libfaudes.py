@@ -9,8 +9,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from supervisor import (Automaton, is_controllable, is_nonblocking, language_equal,
-                        language_included, minimize, project, supcon, sync, trim)
+from supervisor import (
+    Automaton,
+    is_controllable,
+    is_nonblocking,
+    language_equal,
+    language_included,
+    minimize,
+    project,
+    supcon,
+    sync,
+    trim,
+)
 from tests.supervisor.peer import faudes, from_faudes, lift, to_faudes
 from tests.supervisor.strategies import automata, plant_and_spec
 

@@ -2,8 +2,19 @@ import json
 
 import pytest
 
-from supervisor import (Automaton, ModelError, StateLimitError, from_json, language_equal,
-                        minimize, project, supcon, sync, to_dot, to_json)
+from supervisor import (
+    Automaton,
+    ModelError,
+    StateLimitError,
+    from_json,
+    language_equal,
+    minimize,
+    project,
+    supcon,
+    sync,
+    to_dot,
+    to_json,
+)
 
 
 def _counter(n: int, event: str) -> Automaton:

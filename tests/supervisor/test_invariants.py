@@ -4,8 +4,19 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from supervisor import (Automaton, accessible, is_controllable, is_nonblocking, language_equal,
-                        language_included, minimize, product, supcon, sync, trim)
+from supervisor import (
+    Automaton,
+    accessible,
+    is_controllable,
+    is_nonblocking,
+    language_equal,
+    language_included,
+    minimize,
+    product,
+    supcon,
+    sync,
+    trim,
+)
 from supervisor.composition import PLANT, SPEC, compose
 from supervisor.reachability import coaccessible_mask
 from supervisor.synthesis import controllable_nonblocking_states

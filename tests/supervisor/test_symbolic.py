@@ -3,14 +3,17 @@ the explicit engine can do."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from supervisor import Automaton, language_equal, supcon
 
 pytest.importorskip("dd.cudd")
 
 from supervisor.symbolic import (  # noqa: E402
-    NodeLimitError, count_assignments, symbolic_supcon,
+    NodeLimitError,
+    count_assignments,
+    symbolic_supcon,
 )
 from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy  # noqa: E402
 from tests.supervisor.wonham import small_factory, transfer_line  # noqa: E402

@@ -1,7 +1,6 @@
 """Wonham's textbook examples, against the counts TCT publishes."""
 
-from supervisor import (is_controllable, is_nonblocking, language_equal, minimize, supcon,
-                        sync)
+from supervisor import is_controllable, is_nonblocking, language_equal, minimize, supcon, sync
 from tests.supervisor.wonham import small_factory, transfer_line
 
 
