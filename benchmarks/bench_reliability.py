@@ -40,7 +40,12 @@ STUDY = ["states", "--populations", "2", "3", "4", "5", "--scenarios", "40"]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
 
+_SCRATCH = [""]   # the scratch directory, written DIR in the tables (no machine paths)
+
+
 def _short(text: str, width: int = 110) -> str:
+    if _SCRATCH[0]:
+        text = text.replace(_SCRATCH[0], "DIR")
     text = " ".join(text.split()).replace("|", "\\|")
     return text if len(text) <= width else text[:width - 1] + "…"
 
@@ -137,7 +142,7 @@ def limits(scratch: Path) -> list[str]:
             row["message"] = f"record status {record['status']}: {record['reason']}"
         print(name, row)
         lines.append(f"| {name} | {row['status']} | {row['seconds']:.1f} | {row['peak']} | "
-                     f"`{_short(row['message'])}` |")
+                     f"`{_short(row['message'], 220)}` |")
     return lines
 
 
@@ -193,11 +198,12 @@ def lock(scratch: Path) -> list[str]:
     first.wait()
     records = [json.loads(line) for line in results.read_text().splitlines()]
     keys = {(r["population"], r["scenario"], r["assigner"]) for r in records}
-    message = second.stderr.strip().splitlines()[-1]
+    message = second.stderr.strip().splitlines()[-1].replace(str(out), "DIR")
     mentions = str(first.pid) in message
     print("lock:", second.returncode, message)
     return [f"A run on `--out DIR` is in progress (process {first.pid}); a second "
-            f"`--resume` on DIR exits with status {second.returncode}: `{_short(message)}` "
+            f"`--resume` on DIR exits with status {second.returncode}: "
+            f"`{_short(message, 220)}` "
             f"(names the holder: {'yes' if mentions else 'no'}). The first run ends with "
             f"{len(records)} lines in results.jsonl for {len(keys)} distinct tasks "
             f"(exit status {first.returncode})."]
@@ -278,6 +284,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
         scratch = Path(folder)
+        _SCRATCH[0] = str(scratch)
         sections = {"Bad inputs": bad_inputs(scratch),
                     "Limits": limits(scratch),
                     "Interruption": interrupts(scratch, args.runs),

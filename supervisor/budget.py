@@ -68,7 +68,8 @@ def format_size(nbytes: int) -> str:
     """
     for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if nbytes >= scale:
-            return f"{nbytes / scale:.3g} {unit}"
+            text = f"{nbytes / scale:.3g}"
+            return f"{nbytes / scale:.0f} {unit}" if "e" in text else f"{text} {unit}"
     return f"{nbytes} B"
 
 

@@ -436,12 +436,23 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     except (MemoryError, ValueError) as error:
         if isinstance(error, ValueError) and "NULL" not in str(error):
             raise
-        raise NodeLimitError(progress["nodes"], memory // _NODE_BYTES, progress["where"],
+        raise NodeLimitError(_nodes(progress), memory // _NODE_BYTES, progress["where"],
                              reason=f"memory budget {format_size(memory)}") from None
+
+
+def _nodes(progress: dict) -> int:
+    """The nodes the manager holds now (the last count when it cannot say)."""
+    try:
+        return len(progress["bdd"])
+    except Exception:  # noqa: BLE001 - a manager that ran out of memory may not answer
+        return int(progress["nodes"])
 
 
 _NODE_BYTES = 40
 """CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
+
+_CHECK_INTERVAL_S = 0.25
+"""Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
 
 
 def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
@@ -461,13 +472,18 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
     enc = _Encoding(bdd, components, order)
 
     calls = [0]
+    last = [time.perf_counter()]
+    progress["bdd"] = bdd
 
     def check(where: str):
-        # counting the manager's nodes costs a pass over its tables: every 16th step
+        # counting the manager's nodes costs a pass over its tables: every 16th step, or
+        # when a step took long (the big BDD operations)
         calls[0] += 1
         progress["where"] = where
-        if calls[0] % 16:
+        now = time.perf_counter()
+        if calls[0] % 16 and now - last[0] < _CHECK_INTERVAL_S:
             return
+        last[0] = now
         nodes = progress["nodes"] = len(bdd)
         if max_nodes is not None and nodes > max_nodes:
             raise NodeLimitError(nodes, max_nodes, where)
@@ -612,7 +628,9 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
     good = reach
     for condition in bad:
         good &= ~condition
+        check("removing the bad states")
     while True:
+        check("the controllable and nonblocking fixpoint")
         removed = reach & ~good   # and what reaches it through uncontrollable transitions
         lost = backward(removed, reach, uncontrollable_only=True, closed=True)
         next_good = good & ~lost

@@ -1,6 +1,8 @@
 import json
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from supervisor import (
     Automaton,
@@ -10,10 +12,20 @@ from supervisor import (
     language_equal,
     minimize,
     project,
+    read_gen,
     supcon,
     sync,
     to_dot,
     to_json,
+)
+from supervisor.budget import (
+    ENVIRONMENT_VARIABLE,
+    STATE_BYTES,
+    available_memory,
+    format_size,
+    memory_budget,
+    parse_size,
+    set_memory_budget,
 )
 
 
@@ -107,3 +119,96 @@ def test_empty_supervisor_is_an_automaton_without_states():
     sup = supcon(plant, spec)
     assert sup.n_states == 0 and sup.init == -1
     assert minimize(sup).n_states == 0
+
+
+# -- the memory budget ----------------------------------------------------------------------
+
+@pytest.fixture
+def budget():
+    """Set a memory budget for one test; the default again afterwards."""
+    yield set_memory_budget
+    set_memory_budget(None)
+
+
+def _counters(k: int, size: int = 10) -> list[Automaton]:
+    return [Automaton.from_transitions([(q, f"e{j}", (q + 1) % size) for q in range(size)], 0,
+                                       [0], [f"e{j}"]) for j in range(k)]
+
+
+def test_the_memory_budget_stops_a_composition_without_max_states(budget):
+    budget("1M")
+    with pytest.raises(StateLimitError, match=r"sync stopped at .* \(memory budget 1 MiB") as e:
+        sync(*_counters(6))    # 10^6 states: about 1 GB by the estimate
+    assert e.value.reason == "memory budget 1 MiB"
+    assert e.value.max_states == 2**20 // STATE_BYTES     # what the budget holds
+    assert e.value.reached < 10**4                        # it stopped long before 10^6
+
+
+def test_the_same_budget_stops_at_the_same_state(budget):
+    budget(5 * 2**20)
+    reached = set()
+    for _ in range(2):
+        with pytest.raises(StateLimitError) as e:
+            supcon(_counters(6), [])
+        reached.add(e.value.reached)
+    assert len(reached) == 1
+
+
+def test_max_states_below_the_budget_is_the_limit_met(budget):
+    budget("1G")
+    with pytest.raises(StateLimitError, match=r"max_states=500\)") as e:
+        sync(*_counters(4), max_states=500)
+    assert e.value.reason == ""
+
+
+def test_the_budget_comes_from_the_environment(monkeypatch):
+    monkeypatch.setenv(ENVIRONMENT_VARIABLE, "3G")
+    assert memory_budget() == 3 * 2**30
+    monkeypatch.setenv(ENVIRONMENT_VARIABLE, "plenty")
+    with pytest.raises(ValueError, match="FIBERSCT_MAX_MEMORY='plenty'"):
+        memory_budget()
+    monkeypatch.delenv(ENVIRONMENT_VARIABLE)
+    assert 0 < memory_budget() <= available_memory()
+
+
+@given(st.integers(1, 2**50))
+def test_sizes_read_back_from_their_text(nbytes):
+    assert parse_size(str(nbytes)) == nbytes
+    text = format_size(nbytes)           # three significant digits
+    assert abs(parse_size(text.replace(" ", "").replace("iB", "")) - nbytes) <= nbytes / 100
+
+
+@pytest.mark.parametrize("text", ["", "lots", "-1G", "0", "1X", "G", "nan"])
+def test_bad_sizes_are_refused(text):
+    with pytest.raises(ValueError, match="memory size"):
+        parse_size(text)
+
+
+def test_a_huge_range_in_a_gen_file_stops_at_the_budget(budget, tmp_path):
+    path = tmp_path / "huge.gen"
+    path.write_text("<Generator>\n<Alphabet> a </Alphabet>\n<States>\n<Consecutive> 1 "
+                    "100000000000 </Consecutive>\n</States>\n<TransRel> </TransRel>\n"
+                    "<InitStates> 1 </InitStates>\n<MarkedStates> </MarkedStates>\n"
+                    "</Generator>\n")
+    with pytest.raises(StateLimitError, match="read_gen stopped at 100,000,000,000 states"):
+        read_gen(path)
+
+
+def test_the_symbolic_engine_stops_at_the_memory_budget(budget):
+    pytest.importorskip("dd.cudd")
+    from supervisor.symbolic import NodeLimitError, symbolic_supcon
+
+    n = 16   # a chain of buffers in an order that makes the BDDs grow (1.9 s to the stop)
+    machines = [Automaton.from_transitions([("I", f"a{i}", "W"), ("W", f"a{i + 1}", "I")],
+                                           "I", ["I"], [f"a{i}", f"a{i + 1}"])
+                for i in range(n)]
+    buffers = [Automaton.from_transitions(
+        [("0", f"a{i + 1}", "1"), ("1", f"a{i + 1}", "2"), ("1", f"a{i + 2}", "0"),
+         ("2", f"a{i + 2}", "1")], "0", ["0"], [f"a{i + 1}", f"a{i + 2}"])
+        for i in range(n - 1)]
+    order = [*range(0, n, 2), *range(1, n, 2), *range(2 * n - 2, n - 1, -1)]
+    budget("24M")
+    with pytest.raises(NodeLimitError, match=r"memory budget 24 MiB.* while ") as e:
+        symbolic_supcon(machines, buffers, order=order)
+    assert isinstance(e.value, StateLimitError) and e.value.unit == "BDD nodes"
+    assert e.value.reached > 10_000
