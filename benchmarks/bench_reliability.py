@@ -127,10 +127,11 @@ def limits(scratch: Path) -> list[str]:
         ("symbolic: the same line, --max-nodes 10^6",
          ["synth", "m0.gen", "b0.gen", *line, *buffers, "--engine", "symbolic",
           "--max-nodes", "1000000"]),
-        ("study, grid model, explicit engine, --max-states 10^8, 7 positioners",
+        ("study, grid model, explicit engine, --max-states 10^8, 19 positioners, "
+         "2 repaired fields",
          ["states", "--model", "grid", "--engine", "explicit", "--max-states", "100000000",
-          "--populations", "7", "--scenarios", "1", "--assigners", "oas", "--jobs", "1",
-          "--format", "json", "--out", "grid"]),
+          "--populations", "19", "--scenarios", "2", "--assigners", "oas",
+          "--final-collisions", "resolve", "--jobs", "1", "--format", "json", "--out", "grid"]),
     ]
     lines = [f"Memory budget here: {format_size(memory_budget())} (half the available "
              "memory).", "",
@@ -138,8 +139,11 @@ def limits(scratch: Path) -> list[str]:
     for name, argv in runs:
         row = _measure(argv, folder, timeout_s=900)
         if argv[0] == "states" and row["status"] == 0:
-            record = json.loads((folder / "grid" / "results.jsonl").read_text().splitlines()[0])
-            row["message"] = f"record status {record['status']}: {record['reason']}"
+            records = [json.loads(line) for line in
+                       (folder / "grid" / "results.jsonl").read_text().splitlines()]
+            row["message"] = "; ".join(f"scenario {r['scenario']}: {r['status']}"
+                                       + (f" ({r['reason']})" if r["reason"] else "")
+                                       for r in sorted(records, key=lambda r: r["scenario"]))
         print(name, row)
         lines.append(f"| {name} | {row['status']} | {row['seconds']:.1f} | {row['peak']} | "
                      f"`{_short(row['message'], 220)}` |")

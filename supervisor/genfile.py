@@ -19,7 +19,7 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.budget import StateBudget
-from supervisor.errors import FormatError
+from supervisor.errors import FormatError, ModelError
 
 __all__ = ["read_gen", "write_gen", "parse_gen"]
 
@@ -27,7 +27,6 @@ _SECTIONS = ("Alphabet", "States", "TransRel", "InitStates", "MarkedStates")
 _TOKEN = re.compile(
     r'(?P<comment>%[^\n]*)|(?P<string>"[^"\n]*")|(?P<tag><[^>\n]*>)|(?P<word>[^\s<>"%]+)'
     r'|(?P<space>\s+)|(?P<other>.)')
-_SYMBOL = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-\[\]\(\)\{\}:,;!?@$&*/|=~^']*$")
 
 
 @dataclass
@@ -108,8 +107,34 @@ class _Reader:
             body.append(token)
 
 
+_TRANSREL = re.compile(r"<TransRel>(.*?)</TransRel>", re.S)
+_NOT_PLAIN = re.compile(r'["%<>+]')
+
+
+class _SlowPath(Exception):
+    """The fast reading of the transitions met something only the full parser can judge."""
+
+
 def parse_gen(text: str, path: str = "<string>") -> Automaton:
-    """Parse the text of a ``.gen`` file (see :func:`read_gen`)."""
+    """Parse the text of a ``.gen`` file (see :func:`read_gen`).
+
+    The transition relation, nearly all of a big file, is read by splitting its text when it
+    holds plain words only (no quotes, comments or tags): linear time, no object per token.
+    Anything else, and every error, goes through the full token-by-token parser, which names
+    the line at fault.
+    """
+    plain = _TRANSREL.search(text)
+    if plain is not None and not _NOT_PLAIN.search(plain.group(1)):
+        body = plain.group(1)  # kept out of the tokens, its line breaks kept for the numbers
+        rest = text[:plain.start(1)] + "\n" * body.count("\n") + text[plain.end(1):]
+        try:
+            return _parse(rest, path, body.split())
+        except (_SlowPath, ModelError):
+            pass
+    return _parse(text, path, None)
+
+
+def _parse(text: str, path: str, words: list[str] | None) -> Automaton:
     reader = _Reader(_tokens(text, path), path)
     first = reader.peek()
     if first is None:
@@ -196,8 +221,12 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
             return by_name[token.value]
         raise reader.error(f"{where} refers to undeclared state {token.value!r}", token)
 
+    order = sorted(state_name)
+    position = {index: k for k, index in enumerate(order)}
     body = reader.section("TransRel")
-    if len(body) % 3:
+    if words is not None:
+        transitions = _split_transitions(words, state_name, by_name, position, event_index)
+    elif len(body) % 3:
         raise reader.error("<TransRel> must hold (state event state) triples", body[-1])
     triples = []
     seen: dict[tuple[int, int], tuple[int, int]] = {}
@@ -213,9 +242,33 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
                 f"nondeterministic: state {s_tok.value!r} has two transitions on event "
                 f"{e_tok.value!r}", s_tok)
         seen[(s, e)] = (d, s_tok.line)
-        triples.append((s, e, d))
-    inits = [state_of(t, "<InitStates>") for t in reader.section("InitStates")]
-    marks = [state_of(t, "<MarkedStates>") for t in reader.section("MarkedStates")]
+        triples.append((position[s], e, position[d]))
+    def state_set(name: str) -> list[int]:
+        """The states of a section; ``<Consecutive> a b </Consecutive>`` ranges of indices
+        (libFAUDES writes them in every state set) expanded."""
+        body, k = reader.section(name), 0
+        found: list[int] = []
+        while k < len(body):
+            token = body[k]
+            if token.kind == "begin" and token.value == "Consecutive":
+                if (k + 3 >= len(body) or body[k + 1].kind != "int"
+                        or body[k + 2].kind != "int" or body[k + 3].kind != "end"
+                        or int(body[k + 1].value) > int(body[k + 2].value)):
+                    raise reader.error("malformed <Consecutive> range", token)
+                low, high = int(body[k + 1].value), int(body[k + 2].value)
+                missing = next((x for x in range(low, high + 1) if x not in state_name), None)
+                if missing is not None:
+                    raise reader.error(f"<{name}> range {low}..{high} refers to undeclared "
+                                       f"state {missing}", token)
+                found.extend(range(low, high + 1))
+                k += 4
+                continue
+            found.append(state_of(token, f"<{name}>"))
+            k += 1
+        return found
+
+    inits = state_set("InitStates")
+    marks = state_set("MarkedStates")
     end = reader.next()
     if end.kind != "end" or end.value != head.value:
         raise reader.error(f"expected </{head.value}>, found {end.value!r}", end)
@@ -226,17 +279,16 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
         raise FormatError(path, head.line, "several initial states: a deterministic "
                                            "automaton has one")
 
-    order = sorted(state_name)
-    position = {index: k for k, index in enumerate(order)}
+    if words is None:
+        columns = np.array(triples, dtype=np.int64).reshape(-1, 3)
+        transitions = (columns[:, 0], columns[:, 1], columns[:, 2])
     labels = [str(index) if state_name[index] is None else str(state_name[index])
               for index in order]
     if not inits:  # no initial state: the empty language
         return Automaton.empty(events, controllable).renamed(name)
     marked = np.zeros(len(order), dtype=bool)
     marked[[position[m] for m in marks]] = True
-    src = np.array([position[s] for s, _, _ in triples], dtype=np.int64)
-    dst = np.array([position[d] for _, _, d in triples], dtype=np.int64)
-    event = np.array([e for _, e, _ in triples], dtype=np.int64)
+    src, event, dst = transitions
     return Automaton(len(order), events, np.array(controllable, bool), src, event, dst,
                      marked, position[inits[0]], state_labels=labels, name=name)
 
@@ -275,12 +327,53 @@ def read_gen(path: str | PathLike) -> Automaton:
     return parse_gen(text, str(path))
 
 
+_BARE = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]*")
+_QUOTABLE = re.compile(r'[^\s"#%<>]+')
+
+
+def _name_token(name: str) -> str | None:
+    """How a name is written: bare, quoted (digits, ``|``, ``+``: libFAUDES quotes them
+    too), or ``None`` when no token can carry it (whitespace, quotes, ``#``, empty)."""
+    if _BARE.fullmatch(name):
+        return name
+    if _QUOTABLE.fullmatch(name):
+        return f'"{name}"'
+    return None
+
+
+def _split_transitions(words: list[str], state_name: dict, by_name: dict, position: dict,
+                       event_index: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(src, event, dst)`` positions from the words of a plain ``<TransRel>``; _SlowPath
+    when a word is not a declared state or event (the full parser then says where)."""
+    if len(words) % 3:
+        raise _SlowPath
+    lookup = {str(index): k for index, k in position.items()}
+    lookup.update((name, position[index]) for name, index in by_name.items())
+    n = len(words) // 3
+    try:
+        src = np.fromiter(map(lookup.__getitem__, words[0::3]), np.int64, n)
+        event = np.fromiter(map(event_index.__getitem__, words[1::3]), np.int64, n)
+        dst = np.fromiter(map(lookup.__getitem__, words[2::3]), np.int64, n)
+    except KeyError:
+        raise _SlowPath from None
+    return src, event, dst
+
+
 def _state_names(automaton: Automaton) -> list[str]:
+    """One token per state: its label when the label can be written and is not shared with
+    another state, else its 1-based index (libFAUDES's numbering; a name without an index
+    gets the next one, so the two kinds mix)."""
     labels = automaton.state_labels
-    if labels is not None and len(set(labels)) == len(labels) and all(
-            _SYMBOL.match(label) for label in labels):
-        return list(labels)
-    return [str(k + 1) for k in range(automaton.n_states)]
+    if labels is None:
+        return [str(k + 1) for k in range(automaton.n_states)]
+    count: dict[str, int] = {}
+    for label in labels:
+        count[label] = count.get(label, 0) + 1
+    names = []
+    for k, label in enumerate(labels):
+        token = _name_token(label) if count[label] == 1 else None
+        names.append(token if token is not None else str(k + 1))
+    return names
 
 
 def _rows(items: list[str], per_line: int) -> str:
@@ -289,17 +382,20 @@ def _rows(items: list[str], per_line: int) -> str:
 
 def format_gen(automaton: Automaton) -> str:
     """The text of the ``.gen`` file of ``automaton`` (see :func:`write_gen`)."""
+    events = []
     for e in automaton.events:
-        if not _SYMBOL.match(e):
-            raise ValueError(f"event name {e!r} is not a libFAUDES symbol (letters, digits, _)")
+        token = _name_token(e)
+        if token is None:
+            raise ValueError(f"event name {e!r} cannot be written in a .gen file (no "
+                             "whitespace, quotes, # or %)")
+        events.append(token)
     names = _state_names(automaton)
-    alphabet = []
-    for e, c in zip(automaton.events, automaton.controllable.tolist()):
-        alphabet.append(f"{e} +C+" if c else e)
+    alphabet = [f"{e} +C+" if c else e
+                for e, c in zip(events, automaton.controllable.tolist())]
     out = ["<Generator>", f'"{automaton.name or "generator"}"', "", "<Alphabet>",
            _rows(alphabet, 8), "</Alphabet>", "", "<States>", _rows(names, 10), "</States>", "",
            "<TransRel>"]
-    out += [f"{names[s]} {automaton.events[e]} {names[d]}" for s, e, d in zip(
+    out += [f"{names[s]} {events[e]} {names[d]}" for s, e, d in zip(
         automaton.src.tolist(), automaton.event.tolist(), automaton.dst.tolist())]
     out += ["</TransRel>", "", "<InitStates>"]
     if automaton.n_states:
@@ -313,7 +409,10 @@ def format_gen(automaton: Automaton) -> str:
 def write_gen(automaton: Automaton, path: str | PathLike) -> None:
     """Write ``automaton`` as a libFAUDES System file (``+C+`` on controllable events).
 
-    State labels are written as names when they are valid, distinct libFAUDES symbols, else
-    states are written by index (1-based, as libFAUDES numbers them).
+    Names are written bare when they are plain symbols and in quotes otherwise (digits only,
+    ``|``, ``+``, as libFAUDES does). A state whose label no token can carry (whitespace,
+    quotes, ``#``) or that shares its label with another state is written by its index
+    (1-based, as libFAUDES numbers them); every other state keeps its name. An event name no
+    token can carry is a ``ValueError``.
     """
     Path(path).write_text(format_gen(automaton))

@@ -174,7 +174,8 @@ def minimize(automaton: Automaton) -> Automaton:
 
     The automaton is first restricted to its accessible part; states with the same future
     (marked and closed) are merged. States are numbered in order of their first original state,
-    so the result depends only on the languages and the original numbering.
+    so the result depends only on the languages and the original numbering. When nothing
+    merges, the states keep their labels; merged states have none (a block has no one name).
 
     Examples
     --------
@@ -188,10 +189,11 @@ def minimize(automaton: Automaton) -> Automaton:
         return reachable
     block_of = equivalence_classes(reachable)
     n_blocks = int(block_of.max()) + 1
-    if n_blocks == reachable.n_states:  # already minimal: the canonical numbering is its own
+    if n_blocks == reachable.n_states:  # already minimal: its states (and labels) stay
         return Automaton(reachable.n_states, reachable.events, reachable.controllable,
                          reachable.src, reachable.event, reachable.dst, reachable.marked,
-                         reachable.init, name=reachable.name, presorted=True, check=False)
+                         reachable.init, state_labels=reachable.state_labels,
+                         name=reachable.name, presorted=True, check=False)
     representative = np.full(n_blocks, reachable.n_states, dtype=np.int64)
     np.minimum.at(representative, block_of, np.arange(reachable.n_states))
     # renumber blocks by their representative so that the result is canonical

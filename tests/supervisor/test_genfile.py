@@ -1,9 +1,18 @@
 """libFAUDES .gen files: round trips with the peer, and errors that name file and line."""
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from supervisor import FormatError, language_equal, read_gen, supcon, write_gen
+from supervisor import (
+    Automaton,
+    FormatError,
+    language_equal,
+    minimize,
+    read_gen,
+    supcon,
+    write_gen,
+)
 from supervisor.genfile import parse_gen
 from tests.supervisor.peer import faudes, from_faudes, to_faudes
 from tests.supervisor.strategies import automata
@@ -110,3 +119,62 @@ def test_malformed_files_name_the_file_and_line(tmp_path, broken, line, message)
         read_gen(path)
     assert str(caught.value).startswith(f"{path}:{line}:")
     assert caught.value.line == line
+
+
+# -- names libFAUDES writes and reads (issue: interchange bugs) ------------------------------
+
+def test_consecutive_ranges_in_initial_and_marked_states_written_by_faudes(tmp_path):
+    g = faudes.Generator()
+    for k in range(1, 301):
+        g.InsState(k)
+    event = g.InsEvent("a")
+    g.SetTransition(1, event, 2)
+    g.SetInitState(1)
+    for k in range(2, 280):
+        g.SetMarkedState(k)
+    g.StateNamesEnabled(False)
+    path = tmp_path / "ranges.gen"
+    g.Write(str(path))
+    assert "<Consecutive>" in path.read_text().split("<MarkedStates>")[1]
+    a = read_gen(path)
+    assert (a.n_states, int(a.marked.sum()), a.init) == (300, 278, 0)
+
+
+def test_integer_and_punctuated_names_round_trip_through_faudes(tmp_path):
+    a = Automaton.from_transitions([("A", "1", "1|2"), ("1|2", "b", "x+y"), ("x+y", "2", "7")],
+                                   "A", ["A", "7"], controllable=["1"])
+    path = tmp_path / "names.gen"
+    write_gen(a, path)
+    back = read_gen(path)
+    assert back.state_labels == a.state_labels and back.events == a.events
+    assert back.controllable_events == ("1",)
+    g = faudes.System()
+    g.Read(str(path))
+    assert (g.Size(), g.TransRelSize()) == (4, 3)
+    assert sorted(g.StateName(s) for s in [1, 2, 3, 4]) == sorted(a.state_labels)
+
+
+def test_a_state_whose_name_cannot_be_written_keeps_the_others(tmp_path):
+    a = Automaton.from_transitions([("A", "a", "has space"), ("has space", "b", "C")], "A",
+                                   ["C"], ["a"])
+    path = tmp_path / "some.gen"
+    write_gen(a, path)
+    assert read_gen(path).state_labels == ("A", "2", "C")
+
+
+def test_minimize_keeps_labels_when_nothing_merges():
+    a = Automaton.from_transitions([("I", "s", "W"), ("W", "f", "I")], "I", ["I"], ["s"])
+    assert minimize(a).state_labels == ("I", "W")
+
+
+@settings(max_examples=60, deadline=None)
+@given(automata())
+def test_the_fast_reading_of_transitions_equals_the_full_parser(a):
+    from supervisor.genfile import _parse, format_gen
+
+    text = format_gen(a)
+    fast, full = parse_gen(text), _parse(text, "<string>", None)
+    for attribute in ("src", "event", "dst", "marked", "controllable"):
+        assert np.array_equal(getattr(fast, attribute), getattr(full, attribute))
+    assert (fast.init, fast.events, fast.state_labels) == (full.init, full.events,
+                                                           full.state_labels)
