@@ -11,9 +11,11 @@ pairs, or ``<Consecutive> first last </Consecutive>`` index ranges. ``%`` starts
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -37,9 +39,21 @@ class _Token:
     attrs: dict | None = None
 
 
-def _tokens(text: str, path: str) -> list[_Token]:
-    tokens, line = [], 1
-    for match in _TOKEN.finditer(text):
+def _tokens(text: str, path: str, skip: Sequence[tuple[int, int]] = ()) -> list[_Token]:
+    """The tokens of ``text`` outside the ``skip`` spans (sorted; their lines counted)."""
+    tokens: list[_Token] = []
+    line, at = 1, 0
+    for start, end in [*skip, (len(text), len(text))]:
+        line = _tokens_between(text, path, at, start, line, tokens)
+        line += text.count("\n", start, end)
+        at = end
+    return tokens
+
+
+def _tokens_between(text: str, path: str, start: int, end: int, line: int,
+                    tokens: list[_Token]) -> int:
+    """Append the tokens of ``text[start:end]`` (which begins on ``line``); the line after."""
+    for match in _TOKEN.finditer(text, start, end):
         kind, value = match.lastgroup, match.group()
         if kind == "other":
             raise FormatError(path, line, f"unexpected character {value!r}")
@@ -59,14 +73,14 @@ def _tokens(text: str, path: str) -> list[_Token]:
         elif kind == "string":
             tokens.append(_Token("string", value[1:-1], line))
         elif kind == "word":
-            if re.fullmatch(r"\d+", value):
+            if value.isascii() and value.isdigit():
                 tokens.append(_Token("int", value, line))
-            elif re.fullmatch(r"\+[A-Za-z]*\+", value):
+            elif _FLAGS.fullmatch(value):
                 tokens.append(_Token("flags", value, line))
             else:
                 tokens.append(_Token("word", value, line))
         line += value.count("\n")
-    return tokens
+    return line
 
 
 class _Reader:
@@ -107,8 +121,9 @@ class _Reader:
             body.append(token)
 
 
-_TRANSREL = re.compile(r"<TransRel>(.*?)</TransRel>", re.S)
-_NOT_PLAIN = re.compile(r'["%<>+]')
+_FLAGS = re.compile(r"\+[A-Za-z]*\+")
+_NOT_PLAIN = '"%<>+'   # characters that only the full parser reads
+_DIGITS = re.compile(r"[0-9\s]*")
 
 
 class _SlowPath(Exception):
@@ -123,19 +138,37 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
     Anything else, and every error, goes through the full token-by-token parser, which names
     the line at fault.
     """
-    plain = _TRANSREL.search(text)
-    if plain is not None and not _NOT_PLAIN.search(plain.group(1)):
-        body = plain.group(1)  # kept out of the tokens, its line breaks kept for the numbers
-        rest = text[:plain.start(1)] + "\n" * body.count("\n") + text[plain.end(1):]
+    plain: dict[str, Any] = {}
+    skip = []   # the spans read here, which the tokens skip
+    for section in ("TransRel", "States", "MarkedStates"):
+        start = text.find(f"<{section}>")
+        end = text.find(f"</{section}>", start)
+        if start < 0 or end < 0:
+            continue
+        start += len(section) + 2
+        if section == "TransRel":
+            if any(text.find(c, start, end) >= 0 for c in _NOT_PLAIN):
+                continue
+            plain[section] = (start, end)
+        elif _DIGITS.fullmatch(text, start, end):
+            plain[section] = np.array(text[start:end].split(), dtype=np.int64)
+        else:
+            continue
+        skip.append((start, end))
+    if plain:
         try:
-            return _parse(rest, path, body.split())
+            return _parse(text, path, plain, sorted(skip))
         except (_SlowPath, ModelError):
             pass
-    return _parse(text, path, None)
+    return _parse(text, path, {}, [])
 
 
-def _parse(text: str, path: str, words: list[str] | None) -> Automaton:
-    reader = _Reader(_tokens(text, path), path)
+def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Automaton:
+    """The full parser; ``plain`` holds the sections :func:`parse_gen` read already (their
+    bodies are cut out of ``text``): the words of ``TransRel``, the indices of ``States`` and
+    ``MarkedStates``. :class:`_SlowPath` when they do not fit the rest."""
+    relation: tuple[int, int] | None = plain.get("TransRel")
+    reader = _Reader(_tokens(text, path, skip), path)
     first = reader.peek()
     if first is None:
         raise FormatError(path, 0, "empty file: expected <Generator>")
@@ -185,6 +218,13 @@ def _parse(text: str, path: str, words: list[str] | None) -> Automaton:
         state_name[index] = label
         highest = max(highest, index)
 
+    if "States" in plain:
+        indices = plain["States"]
+        if np.unique(indices).size != indices.size:
+            raise _SlowPath   # a duplicate: the full parser names it
+        budget.check(indices.size)
+        state_name.update(dict.fromkeys(indices.tolist()))
+        highest = int(indices.max(initial=0))
     i = 0
     while i < len(body):
         token = body[i]
@@ -224,8 +264,8 @@ def _parse(text: str, path: str, words: list[str] | None) -> Automaton:
     order = sorted(state_name)
     position = {index: k for k, index in enumerate(order)}
     body = reader.section("TransRel")
-    if words is not None:
-        transitions = _split_transitions(words, state_name, by_name, position, event_index)
+    if relation is not None:
+        transitions = _split_transitions(text, *relation, by_name, position, event_index)
     elif len(body) % 3:
         raise reader.error("<TransRel> must hold (state event state) triples", body[-1])
     triples = []
@@ -269,6 +309,10 @@ def _parse(text: str, path: str, words: list[str] | None) -> Automaton:
 
     inits = state_set("InitStates")
     marks = state_set("MarkedStates")
+    if "MarkedStates" in plain:
+        marks = plain["MarkedStates"].tolist()
+        if any(m not in state_name for m in marks):
+            raise _SlowPath
     end = reader.next()
     if end.kind != "end" or end.value != head.value:
         raise reader.error(f"expected </{head.value}>, found {end.value!r}", end)
@@ -279,7 +323,7 @@ def _parse(text: str, path: str, words: list[str] | None) -> Automaton:
         raise FormatError(path, head.line, "several initial states: a deterministic "
                                            "automaton has one")
 
-    if words is None:
+    if relation is None:
         columns = np.array(triples, dtype=np.int64).reshape(-1, 3)
         transitions = (columns[:, 0], columns[:, 1], columns[:, 2])
     labels = [str(index) if state_name[index] is None else str(state_name[index])
@@ -324,6 +368,7 @@ def read_gen(path: str | PathLike) -> Automaton:
         line = data[:error.start].count(b"\n") + 1
         raise FormatError(str(path), line, f"not UTF-8 text (byte 0x{data[error.start]:02x}); "
                                            "a .gen file is text") from None
+    del data   # the text is all that is needed (a big file: hundreds of MB each)
     return parse_gen(text, str(path))
 
 
@@ -341,21 +386,38 @@ def _name_token(name: str) -> str | None:
     return None
 
 
-def _split_transitions(words: list[str], state_name: dict, by_name: dict, position: dict,
+_CHUNK_CHARS = 1 << 22
+"""The plain ``<TransRel>`` is split this many characters at a time (at line ends): its
+words never all exist at once."""
+
+
+def _split_transitions(text: str, begin: int, finish: int, by_name: dict, position: dict,
                        event_index: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(src, event, dst)`` positions from the words of a plain ``<TransRel>``; _SlowPath
-    when a word is not a declared state or event (the full parser then says where)."""
-    if len(words) % 3:
-        raise _SlowPath
+    """``(src, event, dst)`` positions from the text of a plain ``<TransRel>``; _SlowPath
+    when a word is not a declared state or event, or the words are not triples (the full
+    parser then says where)."""
     lookup = {str(index): k for index, k in position.items()}
     lookup.update((name, position[index]) for name, index in by_name.items())
-    n = len(words) // 3
-    try:
-        src = np.fromiter(map(lookup.__getitem__, words[0::3]), np.int64, n)
-        event = np.fromiter(map(event_index.__getitem__, words[1::3]), np.int64, n)
-        dst = np.fromiter(map(lookup.__getitem__, words[2::3]), np.int64, n)
-    except KeyError:
-        raise _SlowPath from None
+    columns: list[list[np.ndarray]] = [[], [], []]
+    start = begin
+    carry: list[str] = []
+    while start < finish:
+        end = text.find("\n", min(start + _CHUNK_CHARS, finish), finish)
+        end = finish if end < 0 else end + 1
+        words = carry + text[start:end].split()
+        start = end
+        cut = len(words) - len(words) % 3
+        words, carry = words[:cut], words[cut:]   # a triple may span lines
+        n = cut // 3
+        try:
+            for column, table, at in ((0, lookup, 0), (1, event_index, 1), (2, lookup, 2)):
+                columns[column].append(
+                    np.fromiter(map(table.__getitem__, words[at::3]), np.int64, n))
+        except KeyError:
+            raise _SlowPath from None
+    if carry:
+        raise _SlowPath
+    src, event, dst = (np.concatenate(c) if c else np.zeros(0, np.int64) for c in columns)
     return src, event, dst
 
 
@@ -380,8 +442,12 @@ def _rows(items: list[str], per_line: int) -> str:
     return "\n".join(" ".join(items[k:k + per_line]) for k in range(0, len(items), per_line))
 
 
-def format_gen(automaton: Automaton) -> str:
-    """The text of the ``.gen`` file of ``automaton`` (see :func:`write_gen`)."""
+_WRITE_SLICE = 1 << 18
+"""Transitions formatted at once: the text of a big relation never exists whole."""
+
+
+def _gen_parts(automaton: Automaton) -> Iterator[str]:
+    """The text of the ``.gen`` file, piece by piece (the relation a slice at a time)."""
     events = []
     for e in automaton.events:
         token = _name_token(e)
@@ -392,18 +458,26 @@ def format_gen(automaton: Automaton) -> str:
     names = _state_names(automaton)
     alphabet = [f"{e} +C+" if c else e
                 for e, c in zip(events, automaton.controllable.tolist())]
-    out = ["<Generator>", f'"{automaton.name or "generator"}"', "", "<Alphabet>",
-           _rows(alphabet, 8), "</Alphabet>", "", "<States>", _rows(names, 10), "</States>", "",
-           "<TransRel>"]
-    out += [f"{names[s]} {events[e]} {names[d]}" for s, e, d in zip(
-        automaton.src.tolist(), automaton.event.tolist(), automaton.dst.tolist())]
-    out += ["</TransRel>", "", "<InitStates>"]
+    yield "\n".join(["<Generator>", f'"{automaton.name or "generator"}"', "", "<Alphabet>",
+                     _rows(alphabet, 8), "</Alphabet>", "", "<States>", _rows(names, 10),
+                     "</States>", "", "<TransRel>", ""])
+    for at in range(0, automaton.n_transitions, _WRITE_SLICE):
+        piece = slice(at, at + _WRITE_SLICE)
+        yield "".join(f"{names[s]} {events[e]} {names[d]}\n" for s, e, d in zip(
+            automaton.src[piece].tolist(), automaton.event[piece].tolist(),
+            automaton.dst[piece].tolist()))
+    out = ["</TransRel>", "", "<InitStates>"]
     if automaton.n_states:
         out.append(names[automaton.init])
     out += ["</InitStates>", "", "<MarkedStates>",
             _rows([names[k] for k in np.flatnonzero(automaton.marked)], 10),
             "</MarkedStates>", "", "</Generator>", ""]
-    return "\n".join(line for line in out)
+    yield "\n".join(out)
+
+
+def format_gen(automaton: Automaton) -> str:
+    """The text of the ``.gen`` file of ``automaton`` (see :func:`write_gen`)."""
+    return "".join(_gen_parts(automaton))
 
 
 def write_gen(automaton: Automaton, path: str | PathLike) -> None:
@@ -415,4 +489,6 @@ def write_gen(automaton: Automaton, path: str | PathLike) -> None:
     (1-based, as libFAUDES numbers them); every other state keeps its name. An event name no
     token can carry is a ``ValueError``.
     """
-    Path(path).write_text(format_gen(automaton))
+    with open(path, "w", encoding="utf-8") as out:
+        for part in _gen_parts(automaton):
+            out.write(part)

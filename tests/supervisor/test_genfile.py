@@ -173,7 +173,7 @@ def test_the_fast_reading_of_transitions_equals_the_full_parser(a):
     from supervisor.genfile import _parse, format_gen
 
     text = format_gen(a)
-    fast, full = parse_gen(text), _parse(text, "<string>", None)
+    fast, full = parse_gen(text), _parse(text, "<string>", {}, [])
     for attribute in ("src", "event", "dst", "marked", "controllable"):
         assert np.array_equal(getattr(fast, attribute), getattr(full, attribute))
     assert (fast.init, fast.events, fast.state_labels) == (full.init, full.events,
