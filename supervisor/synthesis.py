@@ -49,10 +49,21 @@ def synthesis_inputs(plant, spec, exclusions=()) -> tuple[list[Automaton], list[
 
 
 def _check_exclusions(exclusions, plants) -> None:
-    for k, l, _ in exclusions:
-        if not (0 <= k < len(plants) and 0 <= l < len(plants)):
-            raise ModelError(f"exclusion ({k}, {l}): both must index plant components "
+    """Each exclusion is ``(k, l, forbidden)``: two distinct plant components and a boolean
+    table of their state pairs (one check for both engines)."""
+    for item in exclusions:
+        try:
+            k, l, forbidden = item
+        except (TypeError, ValueError):
+            raise ModelError(f"exclusion {item!r} is not a (k, l, forbidden) triple") from None
+        if not (0 <= k < len(plants) and 0 <= l < len(plants)) or k == l:
+            raise ModelError(f"exclusion ({k}, {l}): two distinct plant components "
                              f"(0..{len(plants) - 1})")
+        shape = np.shape(forbidden)
+        expected = (plants[k].n_states, plants[l].n_states)
+        if shape != expected:
+            raise ModelError(f"exclusion ({k}, {l}): forbidden has shape {shape}, expected "
+                             f"{expected} (the states of plants {k} and {l})")
 
 
 def controllable_nonblocking_states(automaton: Automaton, bad: np.ndarray) -> np.ndarray:

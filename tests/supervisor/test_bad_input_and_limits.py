@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -212,3 +213,20 @@ def test_the_symbolic_engine_stops_at_the_memory_budget(budget):
         symbolic_supcon(machines, buffers, order=order)
     assert isinstance(e.value, StateLimitError) and e.value.unit == "BDD nodes"
     assert e.value.reached > 10_000
+
+
+@pytest.mark.parametrize("exclusions, message", [
+    ([(0, 0, np.zeros((2, 2), bool))], "two distinct plant components"),
+    ([(0, 5, np.zeros((2, 2), bool))], "two distinct plant components"),
+    ([(0, 1, np.zeros((3, 2), bool))], r"forbidden has shape \(3, 2\), expected \(2, 2\)"),
+    ([(0, 1)], "is not a \\(k, l, forbidden\\) triple"),
+])
+def test_both_engines_refuse_the_same_malformed_exclusions(exclusions, message):
+    pytest.importorskip("dd.cudd")
+    from supervisor.symbolic import symbolic_supcon
+
+    plants = [Automaton.from_transitions([(0, f"s{k}", 1), (1, f"f{k}", 0)], 0, [0], [f"s{k}"])
+              for k in range(2)]
+    for engine in (supcon, symbolic_supcon):
+        with pytest.raises(ModelError, match=message):
+            engine(plants, [], exclusions=exclusions)
