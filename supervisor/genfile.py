@@ -10,6 +10,7 @@ pairs, or ``<Consecutive> first last </Consecutive>`` index ranges. ``%`` starts
 
 from __future__ import annotations
 
+import io
 import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -398,14 +399,22 @@ def _split_transitions(text: str, begin: int, finish: int, by_name: dict, positi
     parser then says where)."""
     lookup = {str(index): k for index, k in position.items()}
     lookup.update((name, position[index]) for name, index in by_name.items())
+    position_of = np.full(max(position, default=0) + 1, -1, dtype=np.int64)
+    position_of[list(position)] = list(position.values())
     columns: list[list[np.ndarray]] = [[], [], []]
     start = begin
     carry: list[str] = []
     while start < finish:
         end = text.find("\n", min(start + _CHUNK_CHARS, finish), finish)
         end = finish if end < 0 else end + 1
-        words = carry + text[start:end].split()
+        chunk = text[start:end]
         start = end
+        indexed = None if carry else _indexed_lines(chunk, position_of, event_index)
+        if indexed is not None:
+            for bucket, values in zip(columns, indexed):
+                bucket.append(values)
+            continue
+        words = carry + chunk.split()
         cut = len(words) - len(words) % 3
         words, carry = words[:cut], words[cut:]   # a triple may span lines
         n = cut // 3
@@ -419,6 +428,29 @@ def _split_transitions(text: str, begin: int, finish: int, by_name: dict, positi
         raise _SlowPath
     src, event, dst = (np.concatenate(c) if c else np.zeros(0, np.int64) for c in columns)
     return src, event, dst
+
+
+def _indexed_lines(chunk: str, position_of: np.ndarray, event_index: dict):
+    """``(src, event, dst)`` of whole ``state event state`` lines whose states are indices,
+    parsed by numpy's C reader (the event column through its name table); None when the
+    chunk is anything else (the word-by-word reading takes it); _SlowPath on an undeclared
+    state."""
+    if not chunk.strip():
+        return None
+    try:
+        table = np.loadtxt(io.StringIO(chunk), dtype=np.int64, comments=None, ndmin=2,
+                           converters={1: event_index.__getitem__})
+    except (ValueError, KeyError, OverflowError):
+        return None
+    if table.shape[1] != 3:
+        return None
+    indices = table[:, [0, 2]]
+    if indices.min() < 0 or indices.max() >= position_of.size:
+        raise _SlowPath
+    where = position_of[indices]
+    if (where < 0).any():
+        raise _SlowPath
+    return where[:, 0], table[:, 1], where[:, 1]
 
 
 def _state_names(automaton: Automaton) -> list[str]:

@@ -170,11 +170,33 @@ def test_minimize_keeps_labels_when_nothing_merges():
 @settings(max_examples=60, deadline=None)
 @given(automata())
 def test_the_fast_reading_of_transitions_equals_the_full_parser(a):
+    """Both fast readings (states by name, word by word; by index, converted by numpy) give what
+    the full token parser gives."""
     from supervisor.genfile import _parse, format_gen
 
-    text = format_gen(a)
-    fast, full = parse_gen(text), _parse(text, "<string>", {}, [])
-    for attribute in ("src", "event", "dst", "marked", "controllable"):
-        assert np.array_equal(getattr(fast, attribute), getattr(full, attribute))
-    assert (fast.init, fast.events, fast.state_labels) == (full.init, full.events,
-                                                           full.state_labels)
+    unlabelled = Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
+                           a.marked, a.init)   # states written by index: the numeric path
+    for b in (a, unlabelled):
+        text = format_gen(b)
+        fast, full = parse_gen(text), _parse(text, "<string>", {}, [])
+        for attribute in ("src", "event", "dst", "marked", "controllable"):
+            assert np.array_equal(getattr(fast, attribute), getattr(full, attribute))
+        assert (fast.init, fast.events, fast.state_labels) == (full.init, full.events,
+                                                               full.state_labels)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("1 a 2", "1 a 99"), "undeclared state '99'"),
+    (("1 a 2", "1 ab 2"), "undeclared event 'ab'"),
+    (("1 a 2", "1 b 2"), "undeclared event 'b'"),
+])
+def test_the_numeric_reading_leaves_errors_to_the_full_parser(tmp_path, edit, message):
+    a = Automaton(3, ["a", "ba"], np.array([True, False]), np.array([0, 1]), np.array([0, 1]),
+                  np.array([1, 2]), np.array([True, False, False]), 0)
+    path = tmp_path / "numbers.gen"
+    write_gen(a, path)
+    text = path.read_text()
+    assert edit[0] in text
+    path.write_text(text.replace(edit[0], edit[1], 1))
+    with pytest.raises(FormatError, match=message):
+        read_gen(path)
