@@ -115,13 +115,13 @@ def api(call: Callable[[], object]) -> Outcome:
     return Outcome("ok", "", False)
 
 
-def _gen(text: str | bytes, expect: str, name: str) -> Case:
+def _gen(text: str | bytes, expect: str, name: str, status: int = 2) -> Case:
     def run(scratch: Path) -> Outcome:
         bad = scratch / "bad.gen"
         bad.write_bytes(text if isinstance(text, bytes) else text.encode())
         (scratch / "spec.gen").write_text(SPEC)
         return cli(["synth", "bad.gen", "spec.gen"], scratch)
-    return Case("gen file", name, expect, run)
+    return Case("gen file", name, expect, run, status)
 
 
 def _edit(old: str, new: str) -> str:
@@ -201,16 +201,13 @@ GEN_CASES = [
     _gen(PLANT.encode().replace(b"p q r", b"p q \xff\xfe"), "bad.gen:6: not UTF-8 text",
          "a non-UTF-8 byte"),
     _gen(b"\x00\x01\x02\x89PNG\r\n", "bad.gen:", "a binary file"),
-    _gen(_edit("a +C+ b\n", "a +C+ b c\n").replace("p a q", "p c q"),
-         "spec", "a plant event the spec lacks"),  # is not an error: checked below
+    # a plant event outside the spec's alphabet is allowed (the spec does not constrain it)
+    _gen(_edit("a +C+ b\n", "a +C+ b c\n").replace("p a q", "p c q"), "",
+         "a plant event the spec lacks (allowed)", status=0),
     _gen(_edit("a +C+ b\n", "a b\n"), "controllable", "controllability that disagrees with "
          "the spec"),
     _gen('<Generator name="x"/>\n', "bad.gen:1:", "an empty element as the file"),
 ]
-# a plant event outside the spec's alphabet is allowed (the spec does not constrain it):
-# that case must succeed, with exit status 0
-GEN_CASES[-3] = Case("gen file", "a plant event the spec lacks (allowed)", "",
-                     GEN_CASES[-3].run, status=0)
 
 
 def _missing_file(scratch: Path) -> Outcome:
