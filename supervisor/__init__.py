@@ -10,7 +10,7 @@ from supervisor.composition import product, sync
 from supervisor.errors import FormatError, ModelError, StateLimitError, SupervisorError
 from supervisor.genfile import read_gen, write_gen
 from supervisor.interchange import from_json, to_dot, to_json
-from supervisor.languages import language_equal, language_included
+from supervisor.languages import complement, language_equal, language_included, prefix_closure
 from supervisor.minimization import minimize
 from supervisor.projection import project
 from supervisor.reachability import accessible, coaccessible, trim
@@ -19,7 +19,8 @@ from supervisor.synthesis import is_controllable, is_nonblocking, supcon
 __all__ = [
     "Automaton", "accessible", "coaccessible", "trim", "sync", "product", "supcon",
     "is_controllable", "is_nonblocking", "minimize", "language_equal", "language_included",
-    "project", "read_gen", "write_gen", "to_json", "from_json", "to_dot",
+    "project", "complement", "prefix_closure", "read_gen", "write_gen", "to_json", "from_json",
+    "to_dot",
     "ModelError", "StateLimitError", "FormatError", "SupervisorError",
 ]
 __version__ = "0.1.0"

@@ -6,9 +6,9 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.composition import compose
-from supervisor.reachability import trim
+from supervisor.reachability import accessible, trim
 
-__all__ = ["language_included", "language_equal"]
+__all__ = ["complement", "language_equal", "language_included", "prefix_closure"]
 
 
 def _completed(automaton: Automaton, events: tuple[str, ...], flags: np.ndarray) -> Automaton:
@@ -67,3 +67,44 @@ def language_equal(a: Automaton, b: Automaton, max_states: int | None = None) ->
     """
     return (language_included(a, b, max_states=max_states)
             and language_included(b, a, max_states=max_states))
+
+
+def complement(automaton: Automaton) -> Automaton:
+    """The complement Σ* − Lm(automaton) over the automaton's alphabet (libFAUDES's
+    ``LanguageComplement``): every undefined move goes to a new unmarked sink, then marked
+    and unmarked states swap. The closed language of the result is Σ*.
+
+    Examples
+    --------
+    >>> a = Automaton.from_transitions([(0, "a", 1)], 0, [1], ["a"])   # Lm = {a}
+    >>> c = complement(a)
+    >>> language_included(a, c), bool(c.marked[c.init])   # a is not in it; the empty string is
+    (False, True)
+    >>> language_equal(complement(c), a)
+    True
+    """
+    completed = _completed(automaton, automaton.events, automaton.controllable)
+    flipped = Automaton(completed.n_states, completed.events, completed.controllable,
+                        completed.src, completed.event, completed.dst, ~completed.marked,
+                        completed.init, presorted=True, check=False, name=automaton.name)
+    return accessible(flipped)
+
+
+def prefix_closure(automaton: Automaton) -> Automaton:
+    """The automaton of the prefix closure of Lm(automaton) (libFAUDES's ``PrefixClosure``):
+    the trim part with every state marked, so that its marked and closed languages are both
+    the prefixes of Lm.
+
+    Examples
+    --------
+    >>> a = Automaton.from_transitions([(0, "a", 1), (1, "b", 2), (0, "c", 3)], 0, [2],
+    ...                                ["a", "b", "c"])
+    >>> p = prefix_closure(a)
+    >>> p.n_states, bool(p.marked.all())   # the dead end after c is gone
+    (3, True)
+    """
+    trimmed = trim(automaton)
+    return Automaton(trimmed.n_states, trimmed.events, trimmed.controllable, trimmed.src,
+                     trimmed.event, trimmed.dst, np.ones(trimmed.n_states, dtype=bool),
+                     trimmed.init, state_labels=trimmed.state_labels, presorted=True,
+                     check=False, name=trimmed.name)

@@ -166,3 +166,20 @@ def _peer_sync(components):
         faudes.Parallel(accumulated, to_faudes(c), step)
         accumulated = step
     return accumulated
+
+
+@EXAMPLES
+@given(automata())
+def test_complement_and_prefix_closure_match_libfaudes(a):
+    from supervisor import complement, prefix_closure
+
+    for ours, peer in ((complement, faudes.LanguageComplement),
+                       (prefix_closure, faudes.PrefixClosure)):
+        theirs = faudes.System(to_faudes(a))
+        peer(theirs)
+        mine = ours(a)
+        assert faudes.LanguageEquality(to_faudes(mine), theirs)
+        assert language_equal(mine, from_faudes(theirs))
+    assert language_equal(complement(complement(a)), trim(a))
+    assert not language_included(prefix_closure(a), complement(prefix_closure(a))) or \
+        trim(a).n_states == 0
