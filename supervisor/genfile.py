@@ -127,6 +127,14 @@ _NOT_PLAIN = '"%<>+'   # characters that only the full parser reads
 _DIGITS = re.compile(r"[0-9\s]*")
 
 
+def _range(reader: _Reader, body: list[_Token], k: int) -> tuple[int, int]:
+    """``(first, last)`` of the ``<Consecutive> first last </Consecutive>`` at ``body[k]``."""
+    if (k + 3 >= len(body) or body[k + 1].kind != "int" or body[k + 2].kind != "int"
+            or body[k + 3].kind != "end" or int(body[k + 1].value) > int(body[k + 2].value)):
+        raise reader.error("malformed <Consecutive> range", body[k])
+    return int(body[k + 1].value), int(body[k + 2].value)
+
+
 class _SlowPath(Exception):
     """The fast reading of the transitions met something only the full parser can judge."""
 
@@ -134,10 +142,11 @@ class _SlowPath(Exception):
 def parse_gen(text: str, path: str = "<string>") -> Automaton:
     """Parse the text of a ``.gen`` file (see :func:`read_gen`).
 
-    The transition relation, nearly all of a big file, is read by splitting its text when it
-    holds plain words only (no quotes, comments or tags): linear time, no object per token.
-    Anything else, and every error, goes through the full token-by-token parser, which names
-    the line at fault.
+    The plain sections, nearly all of a big file, are read apart in linear time without an
+    object per token: a ``<TransRel>`` of plain words (no quotes, comments or tags) a slice
+    at a time, through numpy's reader where its states are indices; ``<States>`` and
+    ``<MarkedStates>`` of indices only by numpy. Anything else, and every error, goes
+    through the full token-by-token parser, which names the line at fault.
     """
     plain: dict[str, Any] = {}
     skip = []   # the spans read here, which the tokens skip
@@ -166,8 +175,9 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
 
 def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Automaton:
     """The full parser; ``plain`` holds the sections :func:`parse_gen` read already (their
-    bodies are cut out of ``text``): the words of ``TransRel``, the indices of ``States`` and
-    ``MarkedStates``. :class:`_SlowPath` when they do not fit the rest."""
+    bodies, the ``skip`` spans, are left out of the tokens): the span of ``TransRel`` in
+    ``text``, the indices of ``States`` and ``MarkedStates``. :class:`_SlowPath` when they
+    do not fit the rest."""
     relation: tuple[int, int] | None = plain.get("TransRel")
     reader = _Reader(_tokens(text, path, skip), path)
     first = reader.peek()
@@ -230,11 +240,7 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
     while i < len(body):
         token = body[i]
         if token.kind == "begin" and token.value == "Consecutive":
-            if (i + 3 >= len(body) or body[i + 1].kind != "int" or body[i + 2].kind != "int"
-                    or body[i + 3].kind != "end"
-                    or int(body[i + 1].value) > int(body[i + 2].value)):
-                raise reader.error("malformed <Consecutive> range", token)
-            low, high = int(body[i + 1].value), int(body[i + 2].value)
+            low, high = _range(reader, body, i)
             budget.check(len(state_name) + high - low + 1)
             for index in range(low, high + 1):
                 declare(index, None, body[i + 1])
@@ -292,11 +298,7 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
         while k < len(body):
             token = body[k]
             if token.kind == "begin" and token.value == "Consecutive":
-                if (k + 3 >= len(body) or body[k + 1].kind != "int"
-                        or body[k + 2].kind != "int" or body[k + 3].kind != "end"
-                        or int(body[k + 1].value) > int(body[k + 2].value)):
-                    raise reader.error("malformed <Consecutive> range", token)
-                low, high = int(body[k + 1].value), int(body[k + 2].value)
+                low, high = _range(reader, body, k)
                 missing = next((x for x in range(low, high + 1) if x not in state_name), None)
                 if missing is not None:
                     raise reader.error(f"<{name}> range {low}..{high} refers to undeclared "
@@ -309,11 +311,13 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
         return found
 
     inits = state_set("InitStates")
-    marks = state_set("MarkedStates")
     if "MarkedStates" in plain:
+        reader.section("MarkedStates")   # its body was read by parse_gen
         marks = plain["MarkedStates"].tolist()
         if any(m not in state_name for m in marks):
             raise _SlowPath
+    else:
+        marks = state_set("MarkedStates")
     end = reader.next()
     if end.kind != "end" or end.value != head.value:
         raise reader.error(f"expected </{head.value}>, found {end.value!r}", end)
@@ -397,8 +401,7 @@ def _split_transitions(text: str, begin: int, finish: int, by_name: dict, positi
     """``(src, event, dst)`` positions from the text of a plain ``<TransRel>``; _SlowPath
     when a word is not a declared state or event, or the words are not triples (the full
     parser then says where)."""
-    lookup = {str(index): k for index, k in position.items()}
-    lookup.update((name, position[index]) for name, index in by_name.items())
+    lookup: dict[str, int] = {}   # every state word, built for the first chunk that needs it
     position_of = np.full(max(position, default=0) + 1, -1, dtype=np.int64)
     position_of[list(position)] = list(position.values())
     columns: list[list[np.ndarray]] = [[], [], []]
@@ -414,6 +417,9 @@ def _split_transitions(text: str, begin: int, finish: int, by_name: dict, positi
             for bucket, values in zip(columns, indexed):
                 bucket.append(values)
             continue
+        if not lookup:
+            lookup = {str(index): k for index, k in position.items()}
+            lookup.update((name, position[index]) for name, index in by_name.items())
         words = carry + chunk.split()
         cut = len(words) - len(words) % 3
         words, carry = words[:cut], words[cut:]   # a triple may span lines
