@@ -40,6 +40,8 @@ from supervisor.budget import (
 )
 
 PAPER_SCENARIOS = 50
+RESULTS_ROOT = "fibersct_results"
+"""Where a command writes without --out: RESULTS_ROOT/<command>."""
 PAPER_POPULATIONS = {"states": (7, 19, 37), "hybrid": (7, 37, 116, 487)}
 
 
@@ -100,11 +102,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _positive_int(text: str) -> int:
+def _whole_number(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
+def _positive_int(text: str) -> int:
+    value = _whole_number(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} must be at least 1")
     return value
@@ -128,10 +134,7 @@ def _finite_float(text: str) -> float:
 
 
 def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    value = _whole_number(text)
     if not 0 <= value < 2**63:
         raise argparse.ArgumentTypeError(f"{value} must be in [0, 2^63) (numpy seeds are not "
                                          "negative)")
@@ -178,7 +181,7 @@ def _study(args: argparse.Namespace) -> int:
         study = _study_from(args)
     except ValueError as error:
         raise StudyError(str(error)) from None
-    out = Path(args.out or f"fibersct_results/{args.command}")
+    out = Path(args.out or f"{RESULTS_ROOT}/{args.command}")
     with ResultsDirectory(out, study.as_dict(), resume=args.resume, force=args.force) as store:
         return _run_study(args, study, store, out)
 
@@ -328,7 +331,7 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
                         help="run the tasks on this Dask distributed scheduler "
                              "(tcp://host:8786) instead of local processes")
     parser.add_argument("--out", metavar="DIR",
-                        help=f"results directory (default fibersct_results/{command}): "
+                        help=f"results directory (default {RESULTS_ROOT}/{command}): "
                              "config.json, results.jsonl, summary.csv, summary.md, plots")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out (same options), skipping finished "
@@ -419,7 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
                             help=f"from {', '.join(ASSIGNERS)} (default all)")
     assign_cmd.add_argument("--seed", type=_seed, default=0,
                             help="seeds the random field and the assigners (default 0)")
-    assign_cmd.add_argument("--out", default="fibersct_results/assign", metavar="DIR")
+    assign_cmd.add_argument("--out", default=f"{RESULTS_ROOT}/assign", metavar="DIR")
     assign_cmd.add_argument("--format", choices=["table", "csv", "json"], default="table")
     assign_cmd.set_defaults(run=_assign)
 

@@ -42,9 +42,15 @@ class StateLimitError(SupervisorError, RuntimeError):
         self.max_states = max_states
         self.reason = reason
         self.unit = unit
-        limit = (f"{reason}; raise it with --max-memory or supervisor.set_memory_budget"
-                 if reason else f"max_states={max_states:,}")
-        super().__init__(f"{operation} stopped at {reached:,} {unit} ({limit})")
+        super().__init__(f"{operation} stopped at {reached:,} {unit} "
+                         f"({self.limit_text('max_states')})")
+
+    def limit_text(self, name: str) -> str:
+        """The limit met, for messages: ``max_states=500`` (``name`` names the option) or
+        the memory budget with the way to raise it."""
+        if self.reason:
+            return f"{self.reason}; raise it with --max-memory or supervisor.set_memory_budget"
+        return f"{name}={self.max_states:,}"
 
 
 class FormatError(SupervisorError, ValueError):

@@ -46,14 +46,9 @@ class NodeLimitError(StateLimitError):
     def __init__(self, reached: int, max_nodes: int, where: str, reason: str = ""):
         super().__init__("symbolic supcon", reached, max_nodes, reason=reason,
                          unit="BDD nodes")
-        limit = (f"{reason}; raise it with --max-memory or supervisor.set_memory_budget"
-                 if reason else f"max_nodes={max_nodes:,}")
         self.where = where
-        self.args = (f"symbolic supcon: the BDDs reached {reached:,} nodes ({limit}) "
-                     f"while {where}",)
-
-    def __str__(self) -> str:
-        return str(self.args[0])
+        self.args = (f"symbolic supcon: the BDDs reached {reached:,} nodes "
+                     f"({self.limit_text('max_nodes')}) while {where}",)
 
 
 def cudd_available() -> bool:

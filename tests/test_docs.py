@@ -22,6 +22,8 @@ from pathlib import Path
 
 import pytest
 
+from fibersct.cli import RESULTS_ROOT
+
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 PROMISE = re.compile(r"#\s*→\s*(.*?)(?:\s+—\s.*)?\s*$")
@@ -117,7 +119,7 @@ def _output_directory(command: str) -> str | None:
         return None
     if "--out" in words:
         return words[words.index("--out") + 1]
-    return f"fibersct_results/{words[1]}"
+    return f"{RESULTS_ROOT}/{words[1]}"
 
 
 @pytest.mark.parametrize("page", _pages("bash"), ids=lambda p: p.name)
