@@ -165,3 +165,12 @@ class StateBudget:
         """The error for a run that met the memory budget (or a ``MemoryError``) here."""
         return StateLimitError(self.operation, states, self.memory // STATE_BYTES,
                                reason=f"memory budget {format_size(self.memory)}")
+
+    def __enter__(self) -> StateBudget:
+        return self
+
+    def __exit__(self, kind, error, trace) -> None:
+        """A ``MemoryError`` inside the block becomes the budget's error (at the states
+        reached by the last check)."""
+        if kind is not None and issubclass(kind, MemoryError):
+            raise self.out_of_memory(self.reached) from None

@@ -114,11 +114,8 @@ def compose(
         disabling it (so with ``roles``, an uncontrollable plant event leading into one makes
         its source bad). The encoding holds only the components, not the pairs.
     """
-    budget = StateBudget(operation, max_states)
-    try:
+    with StateBudget(operation, max_states) as budget:
         return _compose(components, roles, strict, budget, expand_bad, exclusions)
-    except MemoryError:
-        raise budget.out_of_memory(budget.reached) from None
 
 
 def _compose(

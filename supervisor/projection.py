@@ -72,11 +72,8 @@ def project(automaton: Automaton, events: Iterable[str],
                        new_index[automaton.event[observable]].tolist(),
                        automaton.dst[observable].tolist()):
         moves.setdefault(s, []).append((e, d))
-    budget = StateBudget("project", max_states)
-    try:
+    with StateBudget("project", max_states) as budget:
         return _subsets(automaton, names, flags, closure, moves, budget)
-    except MemoryError:
-        raise budget.out_of_memory(budget.reached) from None
 
 
 def _subsets(automaton, names, flags, closure, moves, budget: StateBudget) -> Automaton:

@@ -230,3 +230,12 @@ def test_both_engines_refuse_the_same_malformed_exclusions(exclusions, message):
     for engine in (supcon, symbolic_supcon):
         with pytest.raises(ModelError, match=message):
             engine(plants, [], exclusions=exclusions)
+
+
+def test_a_memory_error_inside_a_budget_becomes_its_state_limit_error():
+    from supervisor.budget import StateBudget
+
+    with pytest.raises(StateLimitError, match=r"sync stopped at 42 states \(memory budget"):
+        with StateBudget("sync", memory=2**30) as budget:
+            budget.check(42)
+            raise MemoryError
