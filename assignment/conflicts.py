@@ -83,10 +83,14 @@ class Options:
 
 
 def on_home_side(focal_plane: FocalPlane, positioner, pose) -> np.ndarray:
-    """Whether each pose lies on its positioner's home side of beta = 0 (or on it)."""
+    """Whether each pose lies on its positioner's home side of the extended arm: beta turns
+    from home to the pose without passing an extension (``beta = 360 k``; ending on one
+    counts as the home side)."""
     home = np.asarray(focal_plane.home_poses, dtype=float)[np.asarray(positioner, np.int64)]
-    side = np.sign(np.asarray(pose, dtype=float)[..., 1])
-    return (side == 0) | (side == np.sign(home[..., 1]))
+    beta = np.asarray(pose, dtype=float)[..., 1]
+    low, high = np.minimum(beta, home[..., 1]), np.maximum(beta, home[..., 1])
+    last_extension_below_high = 360.0 * (np.ceil(high / 360.0) - 1.0)
+    return ~(last_extension_below_high > low)
 
 
 def reachable_options(focal_plane: FocalPlane, targets: Targets, table: Reachability,

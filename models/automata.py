@@ -35,7 +35,7 @@ import numpy as np
 import shapely
 
 from models.focal_plane import FocalPlane
-from models.geometry import _QUAD_SEGS, PositionerSpec, arm_segments, home_pose
+from models.geometry import _QUAD_SEGS, PositionerSpec, arm_segments, capsule_hull
 from supervisor import Automaton
 
 __all__ = ["MODELS", "POLYGON_TOLERANCE_MM", "PositionerAutomaton", "default_routes",
@@ -51,9 +51,7 @@ POLYGON_TOLERANCE_MM = 0.01
 def max_displacement_mm(spec: PositionerSpec, delta_deg) -> float:
     """Bound on how far any point of the arms moves for a joint change ``delta_deg``."""
     d_alpha, d_beta = np.radians(np.abs(np.asarray(delta_deg, dtype=float)))
-    reach_alpha = spec.l1_mm + spec.l2_mm + max(spec.w1_mm, spec.w2_mm) / 2
-    reach_beta = spec.l2_mm + spec.w2_mm / 2
-    return float(reach_alpha * d_alpha + reach_beta * d_beta)
+    return float(spec.alpha_reach_mm * d_alpha + spec.beta_reach_mm * d_beta)
 
 
 def sweep_samples(spec: PositionerSpec, start_deg, end_deg, step_mm: float) -> np.ndarray:
@@ -172,10 +170,13 @@ class PositionerAutomaton:
         return self.waypoints[region] if region < self.waypoints.shape[0] else None
 
 
-def _outside_limits(spec: PositionerSpec, pose) -> tuple[str, float, float, float] | None:
-    """The first joint of ``pose`` outside its limits (``joint, value, low, high``), or None."""
-    for value, (low, high), joint in ((pose[0], spec.alpha_limits_deg, "alpha"),
-                                      (pose[1], spec.beta_limits_deg, "beta")):
+def _outside_limits(focal_plane: FocalPlane, i: int,
+                    pose) -> tuple[str, float, float, float] | None:
+    """The first joint of positioner ``i``'s ``pose`` outside its limits (``joint, value, low,
+    high``), or None."""
+    alpha_limits = tuple(float(x) for x in focal_plane.alpha_limits[i])
+    for value, (low, high), joint in ((pose[0], alpha_limits, "alpha"),
+                                      (pose[1], focal_plane.spec.beta_limits_deg, "beta")):
         if not low - _SAME_POSE_DEG <= value <= high + _SAME_POSE_DEG:
             return joint, float(value), low, high
     return None
@@ -197,11 +198,10 @@ def _validate(focal_plane: FocalPlane, i: int, target_pose, resolution_deg: floa
         raise ValueError(f"resolution_deg {resolution_deg} is at least the widest joint range "
                          f"({span}°): no path could have an intermediate waypoint")
     target = np.asarray(target_pose, dtype=float).reshape(-1)
-    spec = focal_plane.spec
     if target.size != 2 or not np.isfinite(target).all():
         raise ValueError(f"positioner {i}: target pose must be finite (alpha_deg, beta_deg), "
                          f"got {target_pose!r}")
-    outside = _outside_limits(spec, target)
+    outside = _outside_limits(focal_plane, int(i), target)
     if outside:
         joint, value, low, high = outside
         raise ValueError(f"positioner {i}: target {joint} {value:.3f}° is outside the "
@@ -301,7 +301,8 @@ def default_routes(home, target) -> list[np.ndarray]:
             np.array([home, [home[0], target[1]], target])]
 
 
-def _check_routes(spec: PositionerSpec, i: int, home, target, routes) -> list[np.ndarray]:
+def _check_routes(focal_plane: FocalPlane, i: int, home, target,
+                  routes) -> list[np.ndarray]:
     """The routes as float arrays without repeated waypoints or duplicate routes; a
     ValueError names the positioner and route of anything malformed."""
     checked: list[np.ndarray] = []
@@ -319,7 +320,7 @@ def _check_routes(spec: PositionerSpec, i: int, home, target, routes) -> list[np
             raise ValueError(f"positioner {i}, route {r}: ends at {points[-1].tolist()}, not "
                              f"at the target pose {target.tolist()}")
         for k, pose in enumerate(points):
-            outside = _outside_limits(spec, pose)
+            outside = _outside_limits(focal_plane, i, pose)
             if outside:
                 joint, value, low, high = outside
                 raise ValueError(f"positioner {i}, route {r}: waypoint {k} has {joint} "
@@ -419,19 +420,19 @@ def positioner_automaton(focal_plane: FocalPlane, i: int, target_pose, resolutio
     (19, 24)
     """
     target = _validate(focal_plane, i, target_pose, resolution_deg, model)
-    home = home_pose(focal_plane.spec)
+    home = np.asarray(focal_plane.home_poses[int(i)], dtype=float)
     if routes is not None and model != "routes":
         raise ValueError(f"positioner {i}: routes are given but the model is {model!r}; use "
                          "model='routes'")
     if model == "routes":
-        chosen = _check_routes(focal_plane.spec, int(i), home, target,
+        chosen = _check_routes(focal_plane, int(i), home, target,
                                default_routes(home, target) if routes is None else routes)
         built = _routes_automaton(int(i), home, target, float(resolution_deg), chosen)
     else:
         build = _path_automaton if model == "path" else _grid_automaton
         built = build(int(i), home, target, float(resolution_deg))
     automaton, waypoints, segments, state_region, move = built
-    spec = focal_plane.spec
+    spec = capsule_hull(focal_plane.spec)   # the regions are swept capsule polygons
     step = spec.safety_mm / 2 if step_mm is None else float(step_mm)
     if not step > 0:
         raise ValueError(f"step_mm must be positive, got {step_mm!r}")

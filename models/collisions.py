@@ -15,7 +15,7 @@ import shapely
 
 from models.automata import POLYGON_TOLERANCE_MM, PositionerAutomaton
 from models.focal_plane import FocalPlane
-from models.geometry import arm_polygons
+from models.geometry import arm_polygons, capsule_hull
 from supervisor import Automaton, sync
 
 __all__ = ["collision_mask", "collision_spec", "obstacle_mask", "obstacle_spec"]
@@ -75,7 +75,7 @@ def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
     static = np.asarray(static, dtype=np.int64)
     if static.size == 0:
         return np.zeros(automaton_i.automaton.n_states, dtype=bool)
-    spec = focal_plane.spec
+    spec = capsule_hull(focal_plane.spec)   # as the automata's swept regions
     home = (focal_plane.home_poses if poses is None else np.asarray(poses, float))[static]
     arms = list(spec.colliding_arms)
     polygons = arm_polygons(spec, focal_plane.centers[static], home[:, 0], home[:, 1],

@@ -130,6 +130,11 @@ class Reachability:
 class FocalPlane:
     """Positioners of one spec standing at ``centers`` (an (n, 2) array in mm).
 
+    ``alpha_offsets_deg`` gives each positioner's alpha orientation as assembled (its alpha
+    limits and home alpha turn with it; default 0) and ``ids`` the instrument's own
+    positioner numbers (default 0 … n − 1); both come from configuration files
+    (:mod:`models.instrument`).
+
     Examples
     --------
     >>> plane = hex_focal_plane(7)
@@ -137,14 +142,41 @@ class FocalPlane:
     (7, 6)
     """
 
-    def __init__(self, centers, spec: PositionerSpec = PAPER):
+    def __init__(self, centers, spec: PositionerSpec = PAPER, *, alpha_offsets_deg=None,
+                 ids=None):
         centers = np.array(centers, dtype=float).reshape(-1, 2)
         bad = np.flatnonzero(~np.isfinite(centers).all(axis=1))
         if bad.size:
             raise ValueError(f"positioner {int(bad[0])} has a non-finite centre "
                              f"{centers[bad[0]].tolist()}")
+        n = centers.shape[0]
+        offsets = np.zeros(n) if alpha_offsets_deg is None else \
+            np.array(alpha_offsets_deg, dtype=float).reshape(-1)
+        if offsets.shape != (n,) or not np.isfinite(offsets).all():
+            raise ValueError(f"alpha_offsets_deg must be {n} finite angles, one per positioner")
+        numbers = np.arange(n) if ids is None else np.array(ids).reshape(-1)
+        if numbers.shape != (n,) or not np.issubdtype(numbers.dtype, np.integer):
+            raise ValueError(f"ids must be {n} integers, one per positioner")
+        if np.unique(numbers).size != n:
+            repeated = int(numbers[np.flatnonzero(np.diff(np.sort(numbers)) == 0)[0]])
+            raise ValueError(f"positioner id {repeated} is given twice")
         self.centers = _readonly(centers)
         self.spec = spec
+        self.alpha_offsets_deg = _readonly(offsets)
+        self.ids = _readonly(numbers.astype(np.int64))
+
+    def index_of(self, positioner_id: int) -> int:
+        """The index of the positioner the instrument numbers ``positioner_id``."""
+        where = np.flatnonzero(self.ids == positioner_id)
+        if not where.size:
+            raise KeyError(f"no positioner has id {positioner_id}")
+        return int(where[0])
+
+    @cached_property
+    def alpha_limits(self) -> np.ndarray:
+        """(n, 2) array of each positioner's kinematic alpha limits (degrees)."""
+        return _readonly(np.asarray(self.spec.alpha_limits_deg)[None, :]
+                         + self.alpha_offsets_deg[:, None])
 
     def __repr__(self) -> str:
         return f"FocalPlane({self.n_positioners} positioners, spec={self.spec.name or 'custom'})"
@@ -193,7 +225,9 @@ class FocalPlane:
     @cached_property
     def home_poses(self) -> np.ndarray:
         """(n, 2) array of home poses ``(alpha_deg, beta_deg)``."""
-        return _readonly(np.tile(home_pose(self.spec), (self.n_positioners, 1)))
+        poses = np.tile(home_pose(self.spec), (self.n_positioners, 1))
+        poses[:, 0] += self.alpha_offsets_deg
+        return _readonly(poses)
 
     @cached_property
     def home_ferrules(self) -> np.ndarray:
@@ -216,7 +250,8 @@ class FocalPlane:
             target, positioner = near["i"].astype(np.int64), near["j"].astype(np.int64)
         else:
             target = positioner = np.zeros(0, dtype=np.int64)
-        flags = reachable(self.spec, self.centers[positioner], xy[target])
+        flags = reachable(self.spec, self.centers[positioner], xy[target],
+                          self.alpha_offsets_deg[positioner])
         keep = flags > 0
         target, positioner, flags = target[keep], positioner[keep], flags[keep]
         order = np.lexsort((positioner, target))

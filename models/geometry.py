@@ -2,33 +2,45 @@
 
 Conventions (millimetres and degrees at the interface, radians inside):
 
-- ``alpha`` is the angle of the first arm from the focal plane's x axis; ``beta`` is the angle
-  of the second arm relative to the first (``beta = 0``: arms extended, reach ``l1 + l2``;
-  ``beta = ±180``: folded, reach ``|l2 - l1|``).
-- The *parity* of a pose is the sign of ``beta`` (the elbow sign): +1 for ``beta > 0``, -1 for
-  ``beta < 0``. A point of the workspace annulus has one pose per parity; joint limits may
-  exclude one of them.
-- The home pose is ``alpha = 0``, ``beta`` folded at the end of its range nearest ±180 (``-180``
-  for the MOONS limits, since ``+180`` is beyond the ``+150`` limit).
+- ``alpha`` is the angle of the first arm from the focal plane's x axis, counter-clockwise;
+  ``beta`` is the angle of the second arm relative to the first (``beta = 0``: arms extended,
+  reach ``l1 + l2``; ``beta = ±180``: folded, reach ``|l2 - l1|``). These *kinematic* angles
+  are what every function takes. An instrument that measures beta from another datum (MOONS
+  measures it from the folded arm) says so in ``PositionerSpec.beta_datum_deg``;
+  :func:`to_instrument` and :func:`from_instrument` convert.
+- The *parity* of a pose is the sign of ``sin(beta)`` (the elbow sign): +1 for beta in
+  (0°, 180°) modulo 360°, the elbow to the right seen from the centre towards the fibre ("right
+  armed"); -1 for the other side. A point of the workspace annulus has one pose per parity;
+  joint limits may exclude one of them.
+- The home pose is ``PositionerSpec.home_deg`` when given, else alpha 0 and beta folded
+  (``±180`` within the limits, or the end of the range nearest to it).
 - Each arm is a capsule: the segment between its joint and its end, thickened by half its
   width. Two positioners collide when an arm of one comes closer than ``2 * safety_mm`` to an
   arm of the other, i.e. when their arms intersect after each is buffered by the safety margin.
+  A spec with an ``envelope`` (:class:`models.envelope.AvoidanceZones`) replaces the capsules
+  by the beta arm's avoidance zones, with the same margin rule.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
+
+from models.envelope import AvoidanceZones, moons_zones
+from models.segments import closest_points, segment_distance
 
 __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
     "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points",
     "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose",
-    "joint_speeds_deg_s",
-    "move_seconds",
+    "joint_speeds_deg_s", "move_seconds", "to_instrument", "from_instrument", "capsule_hull",
+    "DEFAULT_TOLERANCE_MM",
 ]
+
+DEFAULT_TOLERANCE_MM = 0.1
+"""Positioning tolerance of a spec that does not give its own (the paper's runs)."""
 
 _QUAD_SEGS = 16  # arcs of a capsule polygon: 64 segments per circle, 0.005 mm error at r = 4 mm
 
@@ -59,6 +71,16 @@ class PositionerSpec:
         False where the alpha arm lies below the beta arms and only the beta arms can touch.
     name : str
         Label of the preset.
+    beta_datum_deg : float
+        The kinematic beta of the instrument's beta zero: 0 when the instrument measures beta
+        from the extended arm, 180 when from the folded arm (MOONS). Instrument beta =
+        kinematic beta − ``beta_datum_deg``. The limits above are kinematic.
+    home_deg : tuple of float, optional
+        The kinematic home pose; default alpha 0, beta folded (see :func:`home_pose`).
+    tolerance_mm : float
+        Positioning tolerance: a fibre within this distance of its target has arrived.
+    envelope : AvoidanceZones, optional
+        The beta arm's avoidance zones; ``None`` for the capsule model.
     """
 
     l1_mm: float
@@ -75,14 +97,29 @@ class PositionerSpec:
     pitch_mm: float = 25.0
     alpha_arm_collides: bool = True
     name: str = ""
+    beta_datum_deg: float = 0.0
+    home_deg: tuple[float, float] | None = None
+    tolerance_mm: float = DEFAULT_TOLERANCE_MM
+    envelope: AvoidanceZones | None = None
 
     def __post_init__(self):
-        for field in ("l1_mm", "l2_mm"):
+        for field in ("l1_mm", "l2_mm", "alpha_rpm", "beta_rpm", "dt_s", "tolerance_mm"):
             if not getattr(self, field) > 0:
-                raise ValueError(f"PositionerSpec.{field} must be positive")
+                raise ValueError(f"PositionerSpec.{field} must be positive, got "
+                                 f"{getattr(self, field)!r}")
         for field in ("w1_mm", "w2_mm", "ferrule_mm", "safety_mm"):
             if not getattr(self, field) >= 0:
-                raise ValueError(f"PositionerSpec.{field} must be non-negative")
+                raise ValueError(f"PositionerSpec.{field} must be non-negative, got "
+                                 f"{getattr(self, field)!r}")
+        if not np.isfinite(self.beta_datum_deg):
+            raise ValueError("PositionerSpec.beta_datum_deg must be finite")
+        if self.home_deg is not None:
+            alpha, beta = self.home_deg
+            for value, (low, high), joint in ((alpha, self.alpha_limits_deg, "alpha"),
+                                              (beta, self.beta_limits_deg, "beta")):
+                if not low <= value <= high:
+                    raise ValueError(f"PositionerSpec.home_deg: {joint} {value} is outside "
+                                     f"its limits [{low}, {high}]")
         for field in ("alpha_limits_deg", "beta_limits_deg"):
             low, high = getattr(self, field)
             if not low < high:
@@ -99,10 +136,21 @@ class PositionerSpec:
         return self.l1_mm + self.l2_mm
 
     @property
+    def beta_reach_mm(self) -> float:
+        """Farthest point of the beta arm's envelope (capsule or zones) from the beta joint."""
+        if self.envelope is not None:
+            return self.envelope.reach_mm
+        return self.l2_mm + self.w2_mm / 2
+
+    @property
+    def alpha_reach_mm(self) -> float:
+        """Farthest point of either arm's envelope from the positioner's centre (a bound)."""
+        return max(self.l1_mm + self.w1_mm / 2, self.l1_mm + self.beta_reach_mm)
+
+    @property
     def extent_mm(self) -> float:
-        """Farthest any buffered arm reaches from the positioner's centre."""
-        return max(self.l1_mm + self.w1_mm / 2, self.l1_mm + self.l2_mm + self.w2_mm / 2) \
-            + self.safety_mm
+        """Farthest any buffered arm reaches from the positioner's centre (a bound)."""
+        return self.alpha_reach_mm + self.safety_mm
 
     @property
     def colliding_arms(self) -> tuple[int, ...]:
@@ -116,7 +164,16 @@ PAPER = PositionerSpec(l1_mm=8.0, l2_mm=17.0, w1_mm=8.0, w2_mm=4.0, ferrule_mm=1
                        name="PAPER")
 """The paper's Table 1 (MOONS positioners): arms 8 and 17 mm long, 8 and 4 mm wide."""
 
-MOONS = PAPER
+MOONS = PositionerSpec(l1_mm=8.0, l2_mm=17.0, w1_mm=4.0, w2_mm=4.0, ferrule_mm=1.0,
+                       alpha_limits_deg=(-180.0, 180.0), beta_limits_deg=(0.0, 330.0),
+                       alpha_rpm=2.78, beta_rpm=3.75, dt_s=0.05, safety_mm=0.5,
+                       pitch_mm=25.2587, alpha_arm_collides=False, name="MOONS",
+                       beta_datum_deg=180.0, tolerance_mm=0.020, envelope=moons_zones(17.0))
+"""MOONS as its fibre positioner configuration defines it: beta measured from the folded arm
+(instrument limits −180° to +150°, kinematic 0° to 330°), both arms 4 mm wide, 2.78 / 3.75 rpm,
+a 20 µm positioning tolerance, and the beta arm's avoidance zones (:func:`moons_zones`) in
+place of capsules. The alpha arm lies below the beta arms' zones. Sources in
+docs/geometry.md."""
 
 SDSS_V = PositionerSpec(l1_mm=7.4, l2_mm=15.0, w1_mm=0.0, w2_mm=0.0, ferrule_mm=0.12,
                         alpha_limits_deg=(0.0, 360.0), beta_limits_deg=(0.0, 180.0),
@@ -147,12 +204,60 @@ def move_seconds(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
 
 
 def home_pose(spec: PositionerSpec) -> np.ndarray:
-    """The folded home pose ``(alpha, beta)`` in degrees: alpha at 0 (or its nearest limit),
-    beta at the end of its range nearest to ±180."""
+    """The home pose ``(alpha, beta)`` in kinematic degrees: ``spec.home_deg`` when given,
+    else alpha at 0 (or its nearest limit) and beta folded: ``180 + 360 k`` inside the limits
+    (the one nearest 0 when several fit), or the end of the range nearest to a fold.
+
+    Examples
+    --------
+    >>> home_pose(PAPER).tolist(), home_pose(MOONS).tolist()
+    ([0.0, -180.0], [0.0, 180.0])
+    """
+    if spec.home_deg is not None:
+        return np.array(spec.home_deg, dtype=float)
     alpha = float(np.clip(0.0, *spec.alpha_limits_deg))
     low, high = spec.beta_limits_deg
-    beta = low if abs(abs(low) - 180.0) <= abs(abs(high) - 180.0) else high
+    folds = 180.0 + 360.0 * np.arange(np.floor((low - 180.0) / 360.0),
+                                      np.ceil((high - 180.0) / 360.0) + 1)
+    inside = folds[(folds >= low) & (folds <= high)]
+    if inside.size:
+        beta = float(inside[np.argmin(np.abs(inside))])
+    else:
+        def to_fold(angle):
+            return abs(np.mod(angle, 360.0) - 180.0)
+        beta = low if to_fold(low) <= to_fold(high) else high
     return np.array([alpha, beta])
+
+
+def to_instrument(spec: PositionerSpec, pose_deg) -> np.ndarray:
+    """Kinematic poses ``(..., 2)`` as the instrument reads them (beta from its datum).
+
+    Examples
+    --------
+    >>> to_instrument(MOONS, [30.0, 180.0]).tolist()   # folded is the MOONS beta zero
+    [30.0, 0.0]
+    """
+    pose = np.array(pose_deg, dtype=float)
+    pose[..., 1] -= spec.beta_datum_deg
+    return pose
+
+
+def from_instrument(spec: PositionerSpec, pose_deg) -> np.ndarray:
+    """Instrument poses ``(..., 2)`` (beta from the spec's datum) as kinematic poses."""
+    pose = np.array(pose_deg, dtype=float)
+    pose[..., 1] += spec.beta_datum_deg
+    return pose
+
+
+def capsule_hull(spec: PositionerSpec) -> PositionerSpec:
+    """The spec itself for the capsule model; for an avoidance-zone envelope, the capsule spec
+    whose beta capsule covers every zone (a conservative stand-in for the models that sweep
+    capsule polygons, such as the automata of :mod:`models.automata`)."""
+    if spec.envelope is None:
+        return spec
+    width = 2 * spec.envelope.hull_radius(spec.l2_mm)
+    return replace(spec, w2_mm=max(spec.w2_mm, width), envelope=None,
+                   name=f"{spec.name or 'custom'} capsule hull")
 
 
 def forward_kinematics(spec: PositionerSpec, center_mm, alpha_deg, beta_deg):
@@ -183,7 +288,8 @@ def _wrap_into(angle_deg: np.ndarray, limits: tuple[float, float]) -> tuple[np.n
     return np.where(inside, np.minimum(shifted, high), angle_deg), inside
 
 
-def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity):
+def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity,
+                       alpha_offset_deg=0.0):
     """Joint angles (degrees) that put the ferrule on ``point_mm``, for the given parity.
 
     Parameters
@@ -192,7 +298,10 @@ def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity):
     center_mm, point_mm : array_like, shape (..., 2)
         Positioner centres and target points in mm (broadcast together).
     parity : int or array_like of {+1, -1}
-        Elbow sign: the sign of beta.
+        Elbow sign: the sign of ``sin(beta)``.
+    alpha_offset_deg : float or array_like
+        The positioner's alpha orientation (as assembled): its alpha limits are
+        ``spec.alpha_limits_deg + alpha_offset_deg`` (broadcast with the points).
 
     Returns
     -------
@@ -222,19 +331,26 @@ def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity):
     beta = parity * np.arccos(cos_beta)
     alpha = np.arctan2(offset[..., 1], offset[..., 0]) - np.arctan2(
         l2 * np.sin(beta), l1 + l2 * np.cos(beta))
-    alpha_deg, alpha_ok = _wrap_into(np.degrees(alpha), spec.alpha_limits_deg)
+    offset = np.asarray(alpha_offset_deg, dtype=float)
+    alpha_deg, alpha_ok = _wrap_into(np.degrees(alpha) - offset, spec.alpha_limits_deg)
+    alpha_deg = alpha_deg + offset
     beta_deg, beta_ok = _wrap_into(np.degrees(beta), spec.beta_limits_deg)
     ok = in_annulus & alpha_ok & beta_ok
     return np.where(ok, alpha_deg, np.nan), np.where(ok, beta_deg, np.nan)
 
 
-def reachable(spec: PositionerSpec, center_mm, point_mm) -> np.ndarray:
+def reachable(spec: PositionerSpec, center_mm, point_mm, alpha_offset_deg=0.0) -> np.ndarray:
     """Which parities reach each point: an int8 array of bit flags (1: parity +1, 2: parity -1).
 
     Zero means unreachable (dead zone, beyond the reach, or outside the joint limits).
+
+    Examples
+    --------
+    >>> reachable(MOONS, [0, 0], [[24.9, 0], [9.5, 0]]).tolist()  # only right-armed near full reach
+    [1, 3]
     """
-    plus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, 1)[0])
-    minus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, -1)[0])
+    plus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, 1, alpha_offset_deg)[0])
+    minus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, -1, alpha_offset_deg)[0])
     return (plus.astype(np.int8) | (minus.astype(np.int8) << 1)).astype(np.int8)
 
 
@@ -271,58 +387,6 @@ def arm_polygons(spec: PositionerSpec, center_mm, alpha_deg, beta_deg,
     radius = np.array([spec.w1_mm / 2, spec.w2_mm / 2]) + margin_mm
     radius = np.broadcast_to(radius, lines.shape)
     return np.where(radius > 0, shapely.buffer(lines, radius, quad_segs=_QUAD_SEGS), lines)
-
-
-def segment_distance(p0, p1, q0, q1) -> np.ndarray:
-    """Distance between segments ``p0-p1`` and ``q0-q1`` (arrays of shape ``(..., 2)``).
-
-    Vectorized closest-point computation (clamped parameters on both segments), exact for
-    degenerate segments too.
-
-    Examples
-    --------
-    >>> float(segment_distance([0, 0], [1, 0], [0, 1], [1, 2]))
-    1.0
-    """
-    point_p, point_q = closest_points(p0, p1, q0, q1)
-    gap = point_p - point_q
-    return np.hypot(gap[..., 0], gap[..., 1])
-
-
-def closest_points(p0, p1, q0, q1) -> tuple[np.ndarray, np.ndarray]:
-    """The closest points of segments ``p0-p1`` and ``q0-q1`` (one on each)."""
-    p0, p1, q0, q1 = (np.asarray(x, dtype=float) for x in (p0, p1, q0, q1))
-    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    # dot products written out: faster than einsum on a last axis of two
-    a = d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]
-    e = d2[..., 0] * d2[..., 0] + d2[..., 1] * d2[..., 1]
-    f = d2[..., 0] * r[..., 0] + d2[..., 1] * r[..., 1]
-    c = d1[..., 0] * r[..., 0] + d1[..., 1] * r[..., 1]
-    b = d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1]
-    tiny = 1e-12
-    denominator = a * e - b * b
-    degenerate = bool(np.any(a <= tiny) or np.any(e <= tiny))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # general case: closest points of the carrier lines, s clamped to [0, 1]
-        s = np.where(denominator > tiny * np.maximum(a * e, tiny),
-                     np.clip((b * f - c * e) / denominator, 0.0, 1.0), 0.0)
-        t = (b * s + f) / (np.where(e > tiny, e, 1.0) if degenerate else e)
-        # t outside [0, 1]: clamp it and take the closest s for the clamped t
-        t_clamped = np.clip(t, 0.0, 1.0)
-        s = np.where(t != t_clamped, np.clip((b * t_clamped - c) / np.where(a > tiny, a, 1.0),
-                                             0.0, 1.0), s)
-        t = t_clamped
-        if degenerate:  # segments reduced to points
-            t = np.where(e > tiny, t, 0.0)
-            point_q = (e <= tiny) & (a > tiny)
-            s = np.where(point_q, np.clip(-c / np.where(a > tiny, a, 1.0), 0.0, 1.0), s)
-            t = np.where(point_q, 0.0, t)
-            point_p = a <= tiny
-            s = np.where(point_p, 0.0, s)
-            t = np.where(point_p, np.where(e > tiny,
-                                           np.clip(f / np.where(e > tiny, e, 1.0), 0, 1), 0.0),
-                         t)
-    return p0 + d1 * s[..., None], q0 + d2 * t[..., None]
 
 
 def clearance(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.ndarray:
@@ -369,12 +433,20 @@ def clearance_gradient(spec: PositionerSpec, center_a, pose_a, center_b, pose_b)
 
 def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndarray,
                        gradient: bool = False):
-    """Capsule clearance of arms given as segments (``(..., 2, 2, 2)``, as from
-    :func:`arm_segments`), optionally with the gradient of :func:`clearance_gradient`.
+    """Clearance of arms given as segments (``(..., 2, 2, 2)``, as from
+    :func:`arm_segments`), optionally with the gradient of :func:`clearance_gradient`: between
+    the capsules, or between the meeting avoidance zones of ``spec.envelope``.
 
     For many pairs of few positioners, compute each positioner's segments once and pass them
     gathered by pair: the kinematics then run once per positioner, not once per pair.
     """
+    if spec.envelope is not None:
+        gap, pa, pb, touching = spec.envelope.clearance(arms_a, arms_b)
+        if not gradient:
+            return gap
+        beta = np.ones(gap.shape, dtype=np.int64)
+        return (gap, *_gradients(arms_a, arms_b, pa, pb, np.where(touching, 0.0, 1.0),
+                                 beta, beta))
     radius = np.array([spec.w1_mm, spec.w2_mm]) / 2
     arms = spec.colliding_arms
     combos = [(i, j) for i in arms for j in arms]
@@ -393,10 +465,20 @@ def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndar
     pa = np.take_along_axis(point_a, pick, axis=-2)[..., 0, :]
     pb = np.take_along_axis(point_b, pick, axis=-2)[..., 0, :]
     d = np.take_along_axis(distance, best, axis=-1)[..., 0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(d[..., None] > 1e-12, (pa - pb) / d[..., None], 0.0)
     arm_of_a = np.array([i for i, _ in combos])[best[..., 0]]
     arm_of_b = np.array([j for _, j in combos])[best[..., 0]]
+    return (gap, *_gradients(arms_a, arms_b, pa, pb, (d > 1e-12).astype(float), arm_of_a,
+                             arm_of_b))
+
+
+def _gradients(arms_a, arms_b, pa, pb, defined, arm_of_a, arm_of_b):
+    """Gradients (mm per degree) of the distance between closest points ``pa`` (on arm
+    ``arm_of_a`` of A) and ``pb`` with respect to both poses, zero where not ``defined``."""
+    between = pa - pb
+    d = np.hypot(between[..., 0], between[..., 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where((defined > 0)[..., None] & (d[..., None] > 1e-12),
+                        between / d[..., None], 0.0)
     rad = np.pi / 180.0
     center_a, elbow_a = arms_a[..., 0, 0, :], arms_a[..., 1, 0, :]
     center_b, elbow_b = arms_b[..., 0, 0, :], arms_b[..., 1, 0, :]
@@ -408,8 +490,7 @@ def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndar
                               0.0)
         return np.stack([about_alpha, about_beta], axis=-1) * rad
 
-    return gap, turning(pa, center_a, elbow_a, arm_of_a), -turning(pb, center_b, elbow_b,
-                                                                    arm_of_b)
+    return turning(pa, center_a, elbow_a, arm_of_a), -turning(pb, center_b, elbow_b, arm_of_b)
 
 
 def collides(spec: PositionerSpec, center_a, pose_a, center_b, pose_b) -> np.ndarray:

@@ -409,6 +409,7 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
     fold_beta = float(np.asarray(focal_plane.home_poses)[0, 1]) if n else 0.0
     centers = focal_plane.centers
     d_c = 2 * spec.safety_mm
+    alpha_limits = focal_plane.alpha_limits
     zone_mm, avoidance_mm = field.zone_mm, field.avoidance_mm
     pairs = focal_plane.neighbours
     if pairs.size:
@@ -427,8 +428,8 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
                              f"{d_c} mm (coincident arms?): the field is undefined; run stopped")
     # twice the farthest any arm point can move in one step: pairs farther apart than this
     # above the collision distance cannot collide within the step
-    reach_mm = 2 * float(np.dot([spec.l1_mm + spec.l2_mm + max(spec.w1_mm, spec.w2_mm) / 2,
-                                 spec.l2_mm + spec.w2_mm / 2], np.radians(speed * dt)))
+    reach_mm = 2 * float(np.dot([spec.alpha_reach_mm, spec.beta_reach_mm],
+                                np.radians(speed * dt)))
     steps = int(np.ceil(t_max / dt - 1e-9))
     window = max(1, int(round(field.deadlock_window_s / dt)))
     stall_steps = max(1, int(round(_STALL_S / dt)))
@@ -511,7 +512,7 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
         u = np.clip(u, -speed, speed)
         u[~active] = 0.0
         proposal = q + u * dt
-        proposal[:, 0] = np.clip(proposal[:, 0], *spec.alpha_limits_deg)
+        proposal[:, 0] = np.clip(proposal[:, 0], alpha_limits[:, 0], alpha_limits[:, 1])
         proposal[:, 1] = np.clip(proposal[:, 1], *spec.beta_limits_deg)
         d_new = None
         if field.safety_brake and pairs.size:
