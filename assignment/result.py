@@ -26,7 +26,7 @@ def target_poses(focal_plane: FocalPlane, targets: Targets, positioner, target, 
     target = np.asarray(target, dtype=np.int64)
     alpha, beta = inverse_kinematics(focal_plane.spec, focal_plane.centers[positioner],
                                      targets.xy[target], np.asarray(parity),
-                                     focal_plane.alpha_offsets_deg[positioner])
+                                     focal_plane.joint_limits[positioner])
     return np.column_stack([alpha, beta]).reshape(-1, 2)
 
 

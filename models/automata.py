@@ -174,9 +174,9 @@ def _outside_limits(focal_plane: FocalPlane, i: int,
                     pose) -> tuple[str, float, float, float] | None:
     """The first joint of positioner ``i``'s ``pose`` outside its limits (``joint, value, low,
     high``), or None."""
-    alpha_limits = tuple(float(x) for x in focal_plane.alpha_limits[i])
+    alpha_limits, beta_limits = focal_plane.joint_limits[i].tolist()
     for value, (low, high), joint in ((pose[0], alpha_limits, "alpha"),
-                                      (pose[1], focal_plane.spec.beta_limits_deg, "beta")):
+                                      (pose[1], beta_limits, "beta")):
         if not low - _SAME_POSE_DEG <= value <= high + _SAME_POSE_DEG:
             return joint, float(value), low, high
     return None

@@ -79,7 +79,7 @@ def path_among_still(focal_plane: FocalPlane, p: int, start, goal, poses,
         return np.array([start, goal])
     if _segment_clear(focal_plane, p, start, goal, others, other_poses):
         return np.array([start, goal])
-    (a0, a1), (b0, b1) = focal_plane.alpha_limits[p], spec.beta_limits_deg
+    (a0, a1), (b0, b1) = focal_plane.joint_limits[p].tolist()
     alphas = np.linspace(a0, a1, max(2, math.ceil((a1 - a0) / step_deg) + 1))
     betas = np.linspace(b0, b1, max(2, math.ceil((b1 - b0) / step_deg) + 1))
     grid = np.stack(np.meshgrid(alphas, betas, indexing="ij"), axis=-1).reshape(-1, 2)

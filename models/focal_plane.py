@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -131,8 +131,10 @@ class FocalPlane:
     """Positioners of one spec standing at ``centers`` (an (n, 2) array in mm).
 
     ``alpha_offsets_deg`` gives each positioner's alpha orientation as assembled (its alpha
-    limits and home alpha turn with it; default 0) and ``ids`` the instrument's own
-    positioner numbers (default 0 … n − 1); both come from configuration files
+    limits and home alpha turn with it; default 0), ``limits_deg`` per-positioner joint
+    limits (an (n, 2, 2) array ``[[alpha_low, alpha_high], [beta_low, beta_high]]``, kinematic,
+    alpha relative to the orientation; default the spec's), and ``ids`` the instrument's own
+    positioner numbers (default 0 … n − 1). Configuration files give them
     (:mod:`models.instrument`).
 
     Examples
@@ -143,7 +145,7 @@ class FocalPlane:
     """
 
     def __init__(self, centers, spec: PositionerSpec = PAPER, *, alpha_offsets_deg=None,
-                 ids=None):
+                 limits_deg=None, ids=None):
         centers = np.array(centers, dtype=float).reshape(-1, 2)
         bad = np.flatnonzero(~np.isfinite(centers).all(axis=1))
         if bad.size:
@@ -154,6 +156,14 @@ class FocalPlane:
             np.array(alpha_offsets_deg, dtype=float).reshape(-1)
         if offsets.shape != (n,) or not np.isfinite(offsets).all():
             raise ValueError(f"alpha_offsets_deg must be {n} finite angles, one per positioner")
+        limits = np.tile([spec.alpha_limits_deg, spec.beta_limits_deg], (n, 1, 1)) \
+            if limits_deg is None else np.array(limits_deg, dtype=float)
+        if limits.shape != (n, 2, 2) or not np.isfinite(limits).all():
+            raise ValueError(f"limits_deg must be an ({n}, 2, 2) array of finite angles")
+        narrow = np.flatnonzero(~(limits[:, :, 0] < limits[:, :, 1]).all(axis=1))
+        if narrow.size:
+            raise ValueError(f"positioner {int(narrow[0])}: joint limits "
+                             f"{limits[narrow[0]].tolist()} must be (low, high) with low < high")
         numbers = np.arange(n) if ids is None else np.array(ids).reshape(-1)
         if numbers.shape != (n,) or not np.issubdtype(numbers.dtype, np.integer):
             raise ValueError(f"ids must be {n} integers, one per positioner")
@@ -163,6 +173,10 @@ class FocalPlane:
         self.centers = _readonly(centers)
         self.spec = spec
         self.alpha_offsets_deg = _readonly(offsets)
+        self._relative_limits = _readonly(limits.copy())   # alpha before the offsets
+        limits[:, 0, :] += offsets[:, None]
+        self.joint_limits = _readonly(limits)
+        """(n, 2, 2) kinematic joint limits of each positioner, alpha turned by its offset."""
         self.ids = _readonly(numbers.astype(np.int64))
 
     def index_of(self, positioner_id: int) -> int:
@@ -172,11 +186,15 @@ class FocalPlane:
             raise KeyError(f"no positioner has id {positioner_id}")
         return int(where[0])
 
-    @cached_property
+    @property
     def alpha_limits(self) -> np.ndarray:
         """(n, 2) array of each positioner's kinematic alpha limits (degrees)."""
-        return _readonly(np.asarray(self.spec.alpha_limits_deg)[None, :]
-                         + self.alpha_offsets_deg[:, None])
+        return self.joint_limits[:, 0]
+
+    @property
+    def beta_limits(self) -> np.ndarray:
+        """(n, 2) array of each positioner's kinematic beta limits (degrees)."""
+        return self.joint_limits[:, 1]
 
     def __repr__(self) -> str:
         return f"FocalPlane({self.n_positioners} positioners, spec={self.spec.name or 'custom'})"
@@ -225,7 +243,12 @@ class FocalPlane:
     @cached_property
     def home_poses(self) -> np.ndarray:
         """(n, 2) array of home poses ``(alpha_deg, beta_deg)``."""
-        poses = np.tile(home_pose(self.spec), (self.n_positioners, 1))
+        kinds, index = np.unique(self._relative_limits, axis=0, return_inverse=True)
+        homes = [home_pose(self.spec if self.spec.home_deg is not None else
+                           replace(self.spec, alpha_limits_deg=tuple(alpha),
+                                   beta_limits_deg=tuple(beta)))
+                 for alpha, beta in kinds.tolist()]
+        poses = np.asarray(homes, dtype=float).reshape(-1, 2)[index.reshape(-1)]
         poses[:, 0] += self.alpha_offsets_deg
         return _readonly(poses)
 
@@ -251,7 +274,7 @@ class FocalPlane:
         else:
             target = positioner = np.zeros(0, dtype=np.int64)
         flags = reachable(self.spec, self.centers[positioner], xy[target],
-                          self.alpha_offsets_deg[positioner])
+                          self.joint_limits[positioner])
         keep = flags > 0
         target, positioner, flags = target[keep], positioner[keep], flags[keep]
         order = np.lexsort((positioner, target))

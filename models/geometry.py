@@ -279,17 +279,16 @@ def forward_kinematics(spec: PositionerSpec, center_mm, alpha_deg, beta_deg):
     return elbow, ferrule
 
 
-def _wrap_into(angle_deg: np.ndarray, limits: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Shift angles by multiples of 360 into ``limits`` where possible; (angles, inside)."""
-    low, high = limits
+def _wrap_into(angle_deg: np.ndarray, low, high) -> tuple[np.ndarray, np.ndarray]:
+    """Shift angles by multiples of 360 into ``[low, high]`` (broadcast) where possible;
+    (angles, inside)."""
     shifted = low + np.mod(angle_deg - low, 360.0)
     # an angle equal to ``low + 360`` counts as ``low`` (within rounding); keep it if allowed
     inside = shifted <= high + 1e-9
     return np.where(inside, np.minimum(shifted, high), angle_deg), inside
 
 
-def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity,
-                       alpha_offset_deg=0.0):
+def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity, limits_deg=None):
     """Joint angles (degrees) that put the ferrule on ``point_mm``, for the given parity.
 
     Parameters
@@ -299,9 +298,10 @@ def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity,
         Positioner centres and target points in mm (broadcast together).
     parity : int or array_like of {+1, -1}
         Elbow sign: the sign of ``sin(beta)``.
-    alpha_offset_deg : float or array_like
-        The positioner's alpha orientation (as assembled): its alpha limits are
-        ``spec.alpha_limits_deg + alpha_offset_deg`` (broadcast with the points).
+    limits_deg : array_like, shape (..., 2, 2), optional
+        Kinematic joint limits ``[[alpha_low, alpha_high], [beta_low, beta_high]]`` per point
+        (as :attr:`FocalPlane.joint_limits <models.focal_plane.FocalPlane.joint_limits>` gives
+        them for positioners turned as assembled); default the spec's.
 
     Returns
     -------
@@ -331,15 +331,15 @@ def inverse_kinematics(spec: PositionerSpec, center_mm, point_mm, parity,
     beta = parity * np.arccos(cos_beta)
     alpha = np.arctan2(offset[..., 1], offset[..., 0]) - np.arctan2(
         l2 * np.sin(beta), l1 + l2 * np.cos(beta))
-    offset = np.asarray(alpha_offset_deg, dtype=float)
-    alpha_deg, alpha_ok = _wrap_into(np.degrees(alpha) - offset, spec.alpha_limits_deg)
-    alpha_deg = alpha_deg + offset
-    beta_deg, beta_ok = _wrap_into(np.degrees(beta), spec.beta_limits_deg)
+    limits = np.asarray([spec.alpha_limits_deg, spec.beta_limits_deg] if limits_deg is None
+                        else limits_deg, dtype=float)
+    alpha_deg, alpha_ok = _wrap_into(np.degrees(alpha), limits[..., 0, 0], limits[..., 0, 1])
+    beta_deg, beta_ok = _wrap_into(np.degrees(beta), limits[..., 1, 0], limits[..., 1, 1])
     ok = in_annulus & alpha_ok & beta_ok
     return np.where(ok, alpha_deg, np.nan), np.where(ok, beta_deg, np.nan)
 
 
-def reachable(spec: PositionerSpec, center_mm, point_mm, alpha_offset_deg=0.0) -> np.ndarray:
+def reachable(spec: PositionerSpec, center_mm, point_mm, limits_deg=None) -> np.ndarray:
     """Which parities reach each point: an int8 array of bit flags (1: parity +1, 2: parity -1).
 
     Zero means unreachable (dead zone, beyond the reach, or outside the joint limits).
@@ -349,8 +349,8 @@ def reachable(spec: PositionerSpec, center_mm, point_mm, alpha_offset_deg=0.0) -
     >>> reachable(MOONS, [0, 0], [[24.9, 0], [9.5, 0]]).tolist()  # only right-armed near full reach
     [1, 3]
     """
-    plus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, 1, alpha_offset_deg)[0])
-    minus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, -1, alpha_offset_deg)[0])
+    plus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, 1, limits_deg)[0])
+    minus = ~np.isnan(inverse_kinematics(spec, center_mm, point_mm, -1, limits_deg)[0])
     return (plus.astype(np.int8) | (minus.astype(np.int8) << 1)).astype(np.int8)
 
 

@@ -409,7 +409,7 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
     fold_beta = float(np.asarray(focal_plane.home_poses)[0, 1]) if n else 0.0
     centers = focal_plane.centers
     d_c = 2 * spec.safety_mm
-    alpha_limits = focal_plane.alpha_limits
+    alpha_limits, beta_limits = focal_plane.alpha_limits, focal_plane.beta_limits
     zone_mm, avoidance_mm = field.zone_mm, field.avoidance_mm
     pairs = focal_plane.neighbours
     if pairs.size:
@@ -513,7 +513,7 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
         u[~active] = 0.0
         proposal = q + u * dt
         proposal[:, 0] = np.clip(proposal[:, 0], alpha_limits[:, 0], alpha_limits[:, 1])
-        proposal[:, 1] = np.clip(proposal[:, 1], *spec.beta_limits_deg)
+        proposal[:, 1] = np.clip(proposal[:, 1], beta_limits[:, 0], beta_limits[:, 1])
         d_new = None
         if field.safety_brake and pairs.size:
             proposal, d_new, checked = _brake(spec, centers, q, proposal, i_of, j_of, d_c,

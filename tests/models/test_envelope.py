@@ -146,7 +146,8 @@ def test_instrument_angles_round_trip(alpha, beta):
        parity=st.sampled_from([1, -1]))
 def test_alpha_offsets_turn_the_limits(offset, r, t, parity):
     point = [r * math.cos(math.radians(t)), r * math.sin(math.radians(t))]
-    alpha, beta = inverse_kinematics(MOONS, [0, 0], point, parity, offset)
+    plane = FocalPlane([[0, 0]], MOONS, alpha_offsets_deg=[offset])
+    alpha, beta = inverse_kinematics(MOONS, [0, 0], point, parity, plane.joint_limits[0])
     assert not np.isnan(alpha)
     low, high = MOONS.alpha_limits_deg
     assert low + offset - 1e-9 <= alpha <= high + offset + 1e-9
@@ -160,6 +161,9 @@ def test_focal_plane_offsets_and_ids():
     assert plane.home_poses.tolist() == [[0.0, 180.0], [90.0, 180.0]]
     assert plane.index_of(15) == 1
     assert plane.alpha_limits[1].tolist() == [-90.0, 270.0]
+    narrow = FocalPlane([[0, 0]], MOONS, limits_deg=[[[-90, 90], [90, 300]]])
+    assert narrow.home_poses.tolist() == [[0.0, 180.0]]
+    assert narrow.reachability(np.array([[0.0, -20.0], [-20.0, 0.0]])).n_pairs == 1
     with pytest.raises(KeyError, match="no positioner has id 3"):
         plane.index_of(3)
     with pytest.raises(ValueError, match="positioner id 7 is given twice"):
