@@ -153,7 +153,7 @@ def _shared_spec(path: Path, shared: dict[str, float], base: PositionerSpec) -> 
         changes["tolerance_mm"] = shared["TOLER"] / 1000.0      # microns in the file
     if "DEF1" in shared or "DEF2" in shared:
         changes["home_deg"] = (shared.get("DEF1", 0.0), shared.get("DEF2", 0.0) + datum)
-    zones = {name: shared[key] for key, name in _ZONE_KEYS.items() if key in shared}
+    zones: dict = {name: shared[key] for key, name in _ZONE_KEYS.items() if key in shared}
     if zones or base.envelope is not None:
         changes["envelope"] = moons_zones(changes.get("l2_mm", base.l2_mm),
                                           beta_width_mm=changes.get("w2_mm", base.w2_mm),
@@ -305,8 +305,10 @@ def write_configuration(path: str | Path, focal_plane: FocalPlane, locked=None) 
 
 def _zone_parameters(spec: PositionerSpec) -> dict[str, float]:
     """The configuration keys of a MOONS-style envelope, recovered from its zones."""
-    zones = {z.name: np.asarray(z.vertices, float) for z in spec.envelope.zones}
-    radius = {z.name: z.radius_mm for z in spec.envelope.zones}
+    envelope = spec.envelope
+    assert envelope is not None
+    zones = {z.name: np.asarray(z.vertices, float) for z in envelope.zones}
+    radius = {z.name: z.radius_mm for z in envelope.zones}
     if not {"fibre", "metrology", "snag", "datum", "beta1"} <= zones.keys():
         raise ValueError(f"spec {spec.name!r}: its envelope is not MOONS-style; a "
                          f"configuration file cannot describe it")
