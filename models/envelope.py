@@ -83,13 +83,23 @@ class AvoidanceZones:
                                  f"{unknown[0]!r}")
 
     @cached_property
-    def _ordered_pairs(self) -> tuple[tuple[int, int], ...]:
+    def _tables(self) -> dict[str, np.ndarray]:
+        """Every zone's vertices padded to one count (the last vertex repeated: a padded edge
+        is a point of the polygon) and, per ordered pair of meeting zones, which zones, their
+        radii and whether each has an inside."""
         index = {z.name: k for k, z in enumerate(self.zones)}
-        pairs = set()
-        for a, b in self.meets:
-            pairs.add((index[a], index[b]))
-            pairs.add((index[b], index[a]))
-        return tuple(sorted(pairs))
+        ordered = sorted({(index[a], index[b]) for a, b in self.meets}
+                         | {(index[b], index[a]) for a, b in self.meets})
+        most = max(len(z.vertices) for z in self.zones)
+        local = np.array([list(z.vertices) + [z.vertices[-1]] * (most - len(z.vertices))
+                          for z in self.zones], dtype=float)
+        first = np.array([i for i, _ in ordered])
+        second = np.array([j for _, j in ordered])
+        radius = np.array([z.radius_mm for z in self.zones])
+        solid = np.array([z.solid for z in self.zones])
+        return dict(local=local, first=first, second=second,
+                    radii=radius[first] + radius[second], solid_first=solid[first],
+                    solid_second=solid[second])
 
     @cached_property
     def reach_mm(self) -> float:
@@ -107,50 +117,48 @@ class AvoidanceZones:
             radius = max(radius, float(np.hypot(u - along, v).max()) + zone.radius_mm)
         return radius
 
-    def world_vertices(self, arms: np.ndarray) -> list[np.ndarray]:
-        """Each zone's vertices in focal-plane mm, ``(..., k, 2)``, for arms given as
-        segments ``(..., 2, 2, 2)`` (see :func:`models.geometry.arm_segments`)."""
+    def world_vertices(self, arms: np.ndarray) -> np.ndarray:
+        """Every zone's vertices in focal-plane mm, ``(..., zones, k, 2)`` (padded to the
+        largest count by repeating the last vertex), for arms given as segments
+        ``(..., 2, 2, 2)`` (see :func:`models.geometry.arm_segments`)."""
+        local = self._tables["local"]
         elbow, ferrule = arms[..., 1, 0, :], arms[..., 1, 1, :]
         along = ferrule - elbow
         length = np.hypot(along[..., 0], along[..., 1])[..., None]
         unit_u = along / np.where(length > 0, length, 1.0)
         unit_v = np.stack([-unit_u[..., 1], unit_u[..., 0]], axis=-1)
-        out = []
-        for zone in self.zones:
-            u, v = np.asarray(zone.vertices, float).T
-            out.append(elbow[..., None, :] + u[:, None] * unit_u[..., None, :]
-                       + v[:, None] * unit_v[..., None, :])
-        return out
+        u, v = local[..., 0, None], local[..., 1, None]
+        return (elbow[..., None, None, :] + u * unit_u[..., None, None, :]
+                + v * unit_v[..., None, None, :])
 
     def clearance(self, arms_a: np.ndarray, arms_b: np.ndarray):
         """Smallest distance between meeting zones of A and B, with the closest points.
 
         Returns ``(gap, point_a, point_b, touching)``: ``gap`` (mm, ``-radii`` where two zones
         overlap), the closest points on A's and B's zones, and where zones overlap (there the
-        points are not defined and a gradient is zero).
+        points are not defined and a gradient is zero). Every meeting pair is computed in one
+        batch: the zones padded to one vertex count.
         """
-        corners_a, corners_b = self.world_vertices(arms_a), self.world_vertices(arms_b)
-        shape = arms_a.shape[:-3]
-        best = np.full(shape, np.inf)
-        point_a, point_b = np.zeros(shape + (2,)), np.zeros(shape + (2,))
-        touching = np.zeros(shape, dtype=bool)
-        for i, j in self._ordered_pairs:
-            zone_a, zone_b = self.zones[i], self.zones[j]
-            gap, pa, pb, inside = _polygon_gap(corners_a[i], zone_a.solid, corners_b[j],
-                                               zone_b.solid)
-            gap = gap - zone_a.radius_mm - zone_b.radius_mm
-            closer = gap < best
-            best = np.where(closer, gap, best)
-            point_a = np.where(closer[..., None], pa, point_a)
-            point_b = np.where(closer[..., None], pb, point_b)
-            touching = np.where(closer, inside, touching)
-        return best, point_a, point_b, touching
+        tables = self._tables
+        corners_a = self.world_vertices(arms_a)[..., tables["first"], :, :]
+        corners_b = self.world_vertices(arms_b)[..., tables["second"], :, :]
+        gap, pa, pb, inside = _polygon_gap(corners_a, tables["solid_first"], corners_b,
+                                           tables["solid_second"])
+        gap = gap - tables["radii"]
+        best = np.argmin(gap, axis=-1)[..., None]
+        pick = best[..., None]
+        return (np.take_along_axis(gap, best, axis=-1)[..., 0],
+                np.take_along_axis(pa, pick, axis=-2)[..., 0, :],
+                np.take_along_axis(pb, pick, axis=-2)[..., 0, :],
+                np.take_along_axis(inside, best, axis=-1)[..., 0])
 
     def polygons(self, arms: np.ndarray, margin_mm: float = 0.0) -> dict[str, np.ndarray]:
         """Shapely polygons of every zone grown by its radius plus ``margin_mm``: a dict from
         zone name to an object array of the arms' leading shape."""
         out = {}
-        for zone, corners in zip(self.zones, self.world_vertices(arms)):
+        every = self.world_vertices(arms)
+        for k, zone in enumerate(self.zones):
+            corners = every[..., k, :len(zone.vertices), :]
             flat = corners.reshape(-1, len(zone.vertices), 2)
             if zone.solid:
                 shapes = shapely.polygons(flat)
@@ -165,9 +173,10 @@ class AvoidanceZones:
         return out
 
 
-def _polygon_gap(p: np.ndarray, p_solid: bool, q: np.ndarray, q_solid: bool):
+def _polygon_gap(p: np.ndarray, p_solid, q: np.ndarray, q_solid):
     """Distance between convex polygons ``p`` ``(..., k, 2)`` and ``q`` ``(..., m, 2)``: the
-    closest pair of their edges, or 0 where one holds a vertex of the other."""
+    closest pair of their edges, or 0 where one holds a vertex of the other (only a solid
+    polygon, ``p_solid``/``q_solid`` broadcast over the leading axes, holds anything)."""
     p_edges = (p, np.roll(p, -1, axis=-2))
     q_edges = (q, np.roll(q, -1, axis=-2))
     a0, a1 = p_edges[0][..., :, None, :], p_edges[1][..., :, None, :]
@@ -182,11 +191,7 @@ def _polygon_gap(p: np.ndarray, p_solid: bool, q: np.ndarray, q_solid: bool):
     pick = best[..., None, None]
     pa = np.take_along_axis(pa.reshape(flat.shape + (2,)), pick, axis=-2)[..., 0, :]
     pb = np.take_along_axis(pb.reshape(flat.shape + (2,)), pick, axis=-2)[..., 0, :]
-    inside = np.zeros(gap.shape, dtype=bool)
-    if q_solid:
-        inside |= _holds_any(q, p)
-    if p_solid:
-        inside |= _holds_any(p, q)
+    inside = (np.asarray(q_solid) & _holds_any(q, p)) | (np.asarray(p_solid) & _holds_any(p, q))
     return np.where(inside, 0.0, gap), pa, pb, inside | (gap <= 0.0)
 
 

@@ -72,6 +72,7 @@ class HybridResult:
     rounds: int = 1                    # reverse plans: runs made until every kept one got home
     placed: np.ndarray | None = None   # reverse plans: given up, then placed after the plan
     blocked: dict = field(default_factory=dict)  # reverse plans: left home -> blocking nbrs
+    fibre_error_mm: np.ndarray | None = None  # final ferrule to target (NaN: free ones)
 
 
 def _check_numbers(positive: dict, non_negative: dict) -> None:
@@ -88,7 +89,7 @@ def _check_numbers(positive: dict, non_negative: dict) -> None:
 
 def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              t_max: float = 30.0, priorities=None, priority_layer: bool = True, seed=None,
-             tolerance_mm: float = 0.1, attraction_gain: float = 40.0,
+             tolerance_mm: float | None = None, attraction_gain: float = 40.0,
              repulsion_gain: float = 2.0, avoidance_mm: float = 2.0,
              zone_mm: float = 3.0, safety_brake: bool = True, deadlock_window_s: float = 1.0,
              escape_s: float = 2.0, direction: str = "forward", approach: str | None = None,
@@ -112,8 +113,9 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         The priority layer on or off.
     seed : int, optional
         Breaks ties between equal priorities.
-    tolerance_mm : float
-        Convergence: the ferrule within this distance of its target position.
+    tolerance_mm : float, optional
+        Convergence: the ferrule within this distance of its target position (default the
+        spec's ``tolerance_mm``: 0.1 mm for ``PAPER``, 20 µm for ``MOONS``).
     attraction_gain, repulsion_gain : float
         ``k_att`` (1/s) and ``k_rep``; avoidance_mm: ``D − d_c``, the clearance margin above
         the collision distance within which neighbours repel; zone_mm: the status zone of the
@@ -169,6 +171,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     spec = focal_plane.spec
     n = focal_plane.n_positioners
     dt = spec.dt_s if dt is None else dt
+    tolerance_mm = spec.tolerance_mm if tolerance_mm is None else tolerance_mm
     _check_numbers(dict(dt=dt, t_max=t_max, tolerance_mm=tolerance_mm,
                         deadlock_window_s=deadlock_window_s),
                    dict(attraction_gain=attraction_gain, repulsion_gain=repulsion_gain,
@@ -237,13 +240,18 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         final_poses = np.where(converged[:, None], target, home)
         placed, blocked = placement.placed, placement.blocked
     n_assigned = int(np.count_nonzero(assigned))
+    _, ferrule = forward_kinematics(spec, focal_plane.centers, final_poses[:, 0],
+                                    final_poses[:, 1])
+    _, wanted = forward_kinematics(spec, focal_plane.centers, target[:, 0], target[:, 1])
+    fibre_error = np.where(assigned, np.hypot(*(ferrule - wanted).T), np.nan)
     return HybridResult(
         converged=converged,
         convergence_rate=float(np.count_nonzero(converged) / n_assigned) if n_assigned else 1.0,
         time_to_converge=time_to_converge, deadlocks=run.deadlocks,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
         steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory,
-        dropped=dropped, rounds=rounds, placed=placed, blocked=blocked)
+        dropped=dropped, rounds=rounds, placed=placed, blocked=blocked,
+        fibre_error_mm=fibre_error)
 
 
 def _play_placement(focal_plane, placement, start_s, target, keep, home, dt, tolerance_mm,
@@ -406,6 +414,8 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
     q = np.array(start, dtype=float)
     target = goal
     speed = joint_speeds_deg_s(spec)
+    # the attraction closes at most the whole error in one step: no overshoot at any dt
+    k_att = min(field.attraction_gain, 1.0 / dt)
     fold_beta = float(np.asarray(focal_plane.home_poses)[0, 1]) if n else 0.0
     centers = focal_plane.centers
     d_c = 2 * spec.safety_mm
@@ -482,7 +492,7 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
             pull = q - goal_now
         else:
             pull = error
-        u = np.where(active[:, None], -field.attraction_gain * pull, 0.0)
+        u = np.where(active[:, None], -k_att * pull, 0.0)
         if pairs.size:
             # exact clearances (and gradients) only for the pairs that may be inside the zone;
             # the others keep a lower bound (the last exact value minus what a step can close)
