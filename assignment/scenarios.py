@@ -14,7 +14,7 @@ from models.focal_plane import FocalPlane
 from models.geometry import arm_segments, clearance, segment_distance
 from models.targets import Targets
 
-__all__ = ["fully_assigned"]
+__all__ = ["fibre_separated", "fully_assigned"]
 
 
 def fully_assigned(focal_plane: FocalPlane, seed=None, max_tries: int = 1000
@@ -70,3 +70,49 @@ def fully_assigned(focal_plane: FocalPlane, seed=None, max_tries: int = 1000
     field = Targets(xy)
     return field, Assignment.from_pairs(focal_plane, field, [(p, p) for p in range(n)],
                                         parity=np.full(n, -1), method="fully_assigned")
+
+
+def fibre_separated(focal_plane: FocalPlane, min_separation_mm: float = 4.0, seed=None,
+                    priorities: int = 4, max_tries: int = 1000) -> tuple[Targets, Assignment]:
+    """A field of one target per positioner with a random parity and priority, every pair of
+    fibres at least ``min_separation_mm`` apart: how an observation preparation tool hands
+    out targets (MOONS: ``INS.POS.MINDIST``), blind to the arms.
+
+    Final poses may still collide; counting how often they do measures an envelope (see
+    docs/geometry.md). Targets are drawn uniformly over each workspace annulus, the parity
+    among those that reach (uniformly), priorities uniform over ``1..priorities``.
+
+    Examples
+    --------
+    >>> from models import MOONS, hex_focal_plane
+    >>> field, a = fibre_separated(hex_focal_plane(7, MOONS), seed=1)
+    >>> a.n_assigned, bool(np.all(np.isin(a.parity, (-1, 1))))
+    (7, True)
+    """
+    if not min_separation_mm >= 0:
+        raise ValueError(f"min_separation_mm must be ≥ 0, got {min_separation_mm!r}")
+    rng = np.random.default_rng(seed)
+    spec = focal_plane.spec
+    n = focal_plane.n_positioners
+    xy = np.full((n, 2), np.nan)
+    parity = np.zeros(n, dtype=np.int64)
+    for p in range(n):
+        for _ in range(max_tries):
+            r = np.sqrt(rng.uniform(spec.r_min_mm ** 2, spec.r_max_mm ** 2))
+            angle = rng.uniform(-np.pi, np.pi)
+            point = focal_plane.centers[p] + r * np.array([np.cos(angle), np.sin(angle)])
+            placed = ~np.isnan(xy[:, 0])
+            if placed.any() and np.hypot(*(xy[placed] - point).T).min() < min_separation_mm:
+                continue
+            signs = [s for s in (1, -1) if not np.isnan(
+                target_poses(focal_plane, Targets(point[None, :]), [p], [0], [s])[0, 0])]
+            if not signs:
+                continue
+            xy[p], parity[p] = point, rng.choice(signs)
+            break
+        else:
+            raise ValueError(f"positioner {p}: no target {min_separation_mm} mm from the "
+                             f"others in {max_tries} draws")
+    field = Targets(xy, rng.integers(1, priorities + 1, size=n))
+    return field, Assignment.from_pairs(focal_plane, field, [(p, p) for p in range(n)],
+                                        parity=parity, method="fibre_separated")

@@ -28,6 +28,7 @@ from fibersct.scenarios import (
     StatesStudy,
 )
 from models.automata import MODELS
+from models.geometry import PRESETS
 from models.hybrid import DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
 from supervisor.budget import (
@@ -163,7 +164,8 @@ def _study_from(args: argparse.Namespace):
     options = dict(assigners=tuple(args.assigners or
                                    (tuple(ASSIGNERS) if args.paper else DEFAULT_ASSIGNERS)),
                    seed=args.seed, targets_per_positioner=args.targets_per_positioner,
-                   field=args.field, final_collisions=args.final_collisions)
+                   field=args.field, final_collisions=args.final_collisions,
+                   spec=args.spec, layout=args.layout)
     if populations:
         options["populations"] = tuple(populations)
     if scenarios:
@@ -324,6 +326,13 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
                              "protocol); resolve: first keep the clear sub-assignment of "
                              "largest priority (parity flips, fewest drops) so that no final "
                              f"poses collide (default {defaults.final_collisions})")
+    parser.add_argument("--spec", choices=list(PRESETS), default=defaults.spec,
+                        help="positioner geometry: PAPER (the paper's Table 1), MOONS (as its "
+                             "configuration defines it) or SDSS_V (default "
+                             f"{defaults.spec})")
+    parser.add_argument("--layout", metavar="FILE",
+                        help="positioner centres from a MOONS configuration file or a wok "
+                             "layout CSV instead of hexagonal patches (fixes the population)")
     parser.add_argument("--jobs", type=_positive_int, default=default_jobs(), metavar="N",
                         help="worker processes (default: all cores, here "
                              f"{default_jobs()}; 1 runs in this process)")
@@ -454,7 +463,68 @@ def build_parser() -> argparse.ArgumentParser:
                             "explicit copy only up to this many states (default 1,000,000)")
     synth.add_argument("--format", choices=["table", "json"], default="table")
     synth.set_defaults(run=_synth)
+
+    plan = commands.add_parser(
+        "plan", help="plan one observation from instrument files (MOONS configuration and "
+                     "target list)",
+        description="Read a fibre-positioner configuration file and a target list, plan the "
+                    "motion of every positioner to its target with the hybrid planner, and "
+                    "write plan.csv (one row per positioner: status, final fibre error) and "
+                    "trajectory.csv (every frame, instrument angles). Formats: "
+                    "docs/geometry.md.")
+    plan.add_argument("configuration", help="configuration file (INS.POS… keys)")
+    plan.add_argument("targets", help="target list: id r theta parity priority per line")
+    plan.add_argument("--direction", choices=DIRECTIONS, default="reverse",
+                      help="reverse (default): plan from the targets home and play it "
+                           "backwards; forward: the field from home to the targets")
+    plan.add_argument("--t-max", type=_finite_float, default=120.0, metavar="S",
+                      help="simulated seconds (default 120)")
+    plan.add_argument("--final-collisions", choices=FINAL_COLLISIONS, default="keep",
+                      help="keep (default): plan the list as given, blocked positioners stay "
+                           "home; resolve: first drop the fewest targets (lowest priority) "
+                           "and flip parities so that no final poses collide")
+    plan.add_argument("--out", default=f"{RESULTS_ROOT}/plan", metavar="DIR")
+    plan.add_argument("--format", choices=["table", "csv", "json"], default="table")
+    plan.set_defaults(run=_plan)
     return parser
+
+
+def _plan(args: argparse.Namespace) -> int:
+    import csv
+
+    from fibersct.plan import PLAN_COLUMNS, plan_observation
+
+    if not args.t_max > 0:
+        raise StudyError(f"--t-max must be positive, got {args.t_max}")
+    try:
+        plan = plan_observation(args.configuration, args.targets, direction=args.direction,
+                                t_max_s=args.t_max, final_collisions=args.final_collisions)
+    except ValueError as error:
+        raise StudyError(str(error)) from None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = plan.rows()
+    with (out / "plan.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, PLAN_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    with (out / "trajectory.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time_s", "id", "alpha_deg", "beta_deg"])
+        writer.writerows(plan.trajectory_rows())
+    if args.format != "table":
+        sys.stdout.write(format_summary("", rows, args.format))
+        return 0
+    cells = [["" if row[k] is None else str(row[k]) for k in PLAN_COLUMNS] for row in rows]
+    sys.stdout.write(format_table(list(PLAN_COLUMNS), cells, left=1))
+    result = plan.result
+    reached = sum(row["status"] == "reached" for row in rows)
+    errors = [row["fibre_error_um"] for row in rows if row["fibre_error_um"] is not None]
+    print(f"\n{reached} of {len(plan.targets)} targets reached in {result.time_s:.2f} s "
+          f"(tolerance {plan.configuration.spec.tolerance_mm * 1000:g} µm, largest fibre "
+          f"error {max(errors, default=0):g} µm), {result.collisions} collisions; "
+          f"{out / 'plan.csv'}, {out / 'trajectory.csv'}")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

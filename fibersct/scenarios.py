@@ -23,7 +23,9 @@ from assignment import ASSIGNERS, assign, final_pose_collisions, resolve_final_c
 from models.automata import MODELS
 from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, check_positioners, hex_focal_plane
+from models.geometry import PRESETS, preset
 from models.hybrid import DIRECTIONS, simulate
+from models.instrument import read_layout
 from models.targets import MAX_TARGETS, Targets, clustered_targets, random_targets
 
 FINAL_COLLISIONS = ("keep", "resolve")
@@ -64,13 +66,15 @@ def task_seed(seed: int, population: int, scenario: int, purpose: int) -> int:
 
 
 @lru_cache(maxsize=16)
-def _plane(population: int) -> FocalPlane:
-    return hex_focal_plane(population)
+def _plane(population: int, spec: str = "PAPER", layout: str | None = None) -> FocalPlane:
+    if layout is not None:
+        return read_layout(layout, preset(spec))
+    return hex_focal_plane(population, preset(spec))
 
 
 def scenario_field(study, population: int, scenario: int) -> tuple[FocalPlane, Targets]:
     """The focal plane and the target field of one scenario of ``study``."""
-    plane = _plane(population)
+    plane = _plane(population, study.spec, study.layout)
     n_targets = max(1, round(study.targets_per_positioner * population))
     draw = FIELDS[study.field]
     return plane, draw(plane, n_targets, seed=task_seed(study.seed, population, scenario, 0))
@@ -86,8 +90,21 @@ class _Study:
     targets_per_positioner: float = 1.0
     field: str = "uniform"
     final_collisions: str = "keep"
+    spec: str = "PAPER"
+    layout: str | None = None
 
     def __post_init__(self):
+        if self.spec not in PRESETS:
+            raise ValueError(f"unknown positioner spec {self.spec!r}; choose one of "
+                             f"{', '.join(PRESETS)}")
+        if self.layout is not None:
+            n = _plane(0, self.spec, self.layout).n_positioners
+            given = tuple(self.populations)
+            default = next(f.default for f in fields(self) if f.name == "populations")
+            if given not in (default, (n,)):
+                raise ValueError(f"populations: the layout {self.layout} has {n} positioners; "
+                                 f"a layout fixes the population")
+            object.__setattr__(self, "populations", (n,))
         if not self.populations:
             raise ValueError("populations: give at least one number of positioners")
         try:
@@ -243,4 +260,6 @@ class HybridStudy(_Study):
             else 1.0, deadlocks=result.deadlocks,
             collisions=result.collisions,
             time_to_converge_s=float(times.max()) if times.size else None,
+            max_fibre_error_um=round(float(np.max(result.fibre_error_mm[result.converged]))
+                                     * 1000.0, 3) if converged else None,
             simulated_s=result.time_s, seconds=round(time.perf_counter() - started, 6))

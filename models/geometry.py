@@ -36,7 +36,7 @@ __all__ = [
     "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points",
     "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose",
     "joint_speeds_deg_s", "move_seconds", "to_instrument", "from_instrument", "capsule_hull",
-    "DEFAULT_TOLERANCE_MM",
+    "DEFAULT_TOLERANCE_MM", "PRESETS", "preset",
 ]
 
 DEFAULT_TOLERANCE_MM = 0.1
@@ -183,6 +183,19 @@ SDSS_V = PositionerSpec(l1_mm=7.4, l2_mm=15.0, w1_mm=0.0, w2_mm=0.0, ferrule_mm=
 capsule of radius 2 mm), the alpha arm lies below the beta arms and never collides. Lengths,
 pitch and buffer are the published ones; joint ranges (alpha 0–360°, beta 0–180°), speeds and
 ferrule size are our assumptions (see docs/geometry.md)."""
+
+
+PRESETS = {"PAPER": PAPER, "MOONS": MOONS, "SDSS_V": SDSS_V}
+"""The presets by name (what ``--spec`` takes)."""
+
+
+def preset(name: str) -> PositionerSpec:
+    """The preset called ``name`` (``ValueError`` listing the names otherwise)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ValueError(f"unknown positioner spec {name!r}; choose one of "
+                         f"{', '.join(PRESETS)}") from None
 
 
 def joint_speeds_deg_s(spec: PositionerSpec) -> np.ndarray:
