@@ -505,13 +505,13 @@ def _plan(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = plan.rows()
     with (out / "plan.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, PLAN_COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
+        table = csv.DictWriter(handle, PLAN_COLUMNS)
+        table.writeheader()
+        table.writerows(rows)
     with (out / "trajectory.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["time_s", "id", "alpha_deg", "beta_deg"])
-        writer.writerows(plan.trajectory_rows())
+        frames = csv.writer(handle)
+        frames.writerow(["time_s", "id", "alpha_deg", "beta_deg"])
+        frames.writerows(plan.trajectory_rows())
     if args.format != "table":
         sys.stdout.write(format_summary("", rows, args.format))
         return 0

@@ -72,7 +72,8 @@ class HybridResult:
     rounds: int = 1                    # reverse plans: runs made until every kept one got home
     placed: np.ndarray | None = None   # reverse plans: given up, then placed after the plan
     blocked: dict = field(default_factory=dict)  # reverse plans: left home -> blocking nbrs
-    fibre_error_mm: np.ndarray | None = None  # final ferrule to target (NaN: free ones)
+    fibre_error_mm: np.ndarray = field(default_factory=lambda: np.zeros(0))  # final ferrule
+    # to target position, mm (NaN for free positioners)
 
 
 def _check_numbers(positive: dict, non_negative: dict) -> None:
