@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from models.automata import max_displacement_mm, sweep_samples
 from models.focal_plane import FocalPlane
-from models.geometry import arm_segments, move_seconds, segments_clearance
+from models.geometry import arm_segments, move_seconds, segments_clear
 
 __all__ = ["DEFAULT_STEP_DEG", "cell_margin_mm", "path_among_still"]
 
@@ -45,7 +45,7 @@ def _clear(focal_plane: FocalPlane, p: int, poses_p: np.ndarray, others: np.ndar
     for q, pose_q in zip(others.tolist(), other_poses):
         arms_q = np.broadcast_to(arm_segments(spec, centers[q], pose_q[0], pose_q[1]),
                                  arms_p.shape)
-        ok &= segments_clearance(spec, arms_p, arms_q) >= 2 * spec.safety_mm + extra_mm
+        ok &= segments_clear(spec, arms_p, arms_q, 2 * spec.safety_mm + extra_mm)
     return ok
 
 

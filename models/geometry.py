@@ -24,6 +24,7 @@ Conventions (millimetres and degrees at the interface, radians inside):
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 import shapely
@@ -35,8 +36,8 @@ __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
     "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points",
     "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose",
-    "joint_speeds_deg_s", "move_seconds", "to_instrument", "from_instrument", "capsule_hull",
-    "DEFAULT_TOLERANCE_MM", "PRESETS", "preset",
+    "joint_speeds_deg_s", "move_seconds", "segments_clear", "to_instrument", "from_instrument",
+    "capsule_hull", "DEFAULT_TOLERANCE_MM", "PRESETS", "preset",
 ]
 
 DEFAULT_TOLERANCE_MM = 0.1
@@ -262,6 +263,7 @@ def from_instrument(spec: PositionerSpec, pose_deg) -> np.ndarray:
     return pose
 
 
+@lru_cache(maxsize=32)
 def capsule_hull(spec: PositionerSpec) -> PositionerSpec:
     """The spec itself for the capsule model; for an avoidance-zone envelope, the capsule spec
     whose beta capsule covers every zone (a conservative stand-in for the models that sweep
@@ -482,6 +484,24 @@ def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndar
     arm_of_b = np.array([j for _, j in combos])[best[..., 0]]
     return (gap, *_gradients(arms_a, arms_b, pa, pb, (d > 1e-12).astype(float), arm_of_a,
                              arm_of_b))
+
+
+def segments_clear(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndarray,
+                   min_gap_mm: float) -> np.ndarray:
+    """Whether :func:`segments_clearance` is at least ``min_gap_mm``, for many pairs.
+
+    For an avoidance-zone envelope the capsule hull (:func:`capsule_hull`) is tested first:
+    it holds every zone, so its clearance is a lower bound, and only the pairs it cannot clear
+    go through the zone kernel. The answer is the zone kernel's.
+    """
+    if spec.envelope is None:
+        return segments_clearance(spec, arms_a, arms_b) >= min_gap_mm
+    arms_a, arms_b = np.broadcast_arrays(arms_a, arms_b)
+    ok = segments_clearance(capsule_hull(spec), arms_a, arms_b) >= min_gap_mm
+    doubt = ~ok
+    if doubt.any():
+        ok[doubt] = segments_clearance(spec, arms_a[doubt], arms_b[doubt]) >= min_gap_mm
+    return ok
 
 
 def _gradients(arms_a, arms_b, pa, pb, defined, arm_of_a, arm_of_b):

@@ -14,6 +14,7 @@ from assignment.conflicts import on_home_side
 from models import MOONS, PAPER, SDSS_V, FocalPlane, PositionerSpec, hex_focal_plane
 from models.envelope import AvoidanceZones, Zone, moons_zones
 from models.geometry import (
+    arm_segments,
     capsule_hull,
     clearance,
     clearance_gradient,
@@ -23,6 +24,8 @@ from models.geometry import (
     home_pose,
     inverse_kinematics,
     reachable,
+    segments_clear,
+    segments_clearance,
     to_instrument,
 )
 
@@ -178,3 +181,16 @@ def test_home_side_follows_the_fold():
     assert on_home_side(paper, [0, 0], poses).tolist() == [False, True]
     # from the MOONS fold at 180 no pose inside 0..330 passes an extension
     assert on_home_side(moons, [0, 0, 0], np.array([[0, 20.0], [0, 300.0], [0, 0.0]])).all()
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 3.0))
+def test_the_hull_filter_gives_the_zone_kernel_answer(seed, min_gap):
+    rng = np.random.default_rng(seed)
+    poses = np.column_stack([rng.uniform(-180, 180, (200, 2))[:, 0],
+                             rng.uniform(*MOONS.beta_limits_deg, 200)])
+    others = np.column_stack([rng.uniform(-180, 180, 200), rng.uniform(0, 330, 200)])
+    arms_a = arm_segments(MOONS, [0, 0], poses[:, 0], poses[:, 1])
+    arms_b = arm_segments(MOONS, [25.0, 8.0], others[:, 0], others[:, 1])
+    exact = segments_clearance(MOONS, arms_a, arms_b) >= min_gap
+    assert (segments_clear(MOONS, arms_a, arms_b, min_gap) == exact).all()

@@ -1,0 +1,201 @@
+"""MOONS as its configuration defines it: final-pose collisions by envelope, and planning at
+the instrument's 20 µm tolerance.
+
+Fields: a hexagonal plane of ``--positioners`` MOONS positioners (19 by default, at the
+configured pitch); each positioner gets one target drawn uniformly over its workspace, with a
+random parity among those that reach and a priority 1–4, every pair of fibres at least
+``--separation`` mm apart (``assignment.scenarios.fibre_separated``: how an observation
+preparation tool hands out targets, blind to the arms). ``--seeds`` fields per separation.
+
+Part 1, envelopes. For each envelope, on the same fields:
+
+- ``zones`` — the MOONS avoidance zones (``models.MOONS``);
+- ``capsules 4/4`` — whole-arm capsules with the configured widths, alpha arms colliding;
+- ``capsules 8/4`` — the paper's Table 1 widths.
+
+A row counts the fields with any colliding final pair, the colliding pairs, and the targets
+the best repair drops (``resolve_final_collisions`` with parity flips: the fewest targets of
+the lowest priority), with the flips it makes.
+
+Part 2, planning. Each field repaired with the zone envelope is planned by the reverse
+hybrid planner (and the forward one) at the spec's 20 µm tolerance. A row gives the positioners
+placed (converged) of the placeable ones (kept by the repair), the largest final fibre error,
+the simulator's collision count and an independent count: shapely polygons of every meeting
+zone pair (zones placed by this script's own rotations, grown by the safety margin) at every
+frame and every midpoint between frames. CPU seconds and plan durations are medians with the
+range.
+
+There is no external peer: the MOONS software is not on the package index.
+
+Run: ``python benchmarks/bench_instruments.py`` (50 seeds; about five minutes), or
+``--quick``. Writes ``benchmarks/results/instruments.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from dataclasses import replace
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from assignment import resolve_final_collisions  # noqa: E402
+from assignment.metrics import final_pose_collisions  # noqa: E402
+from assignment.scenarios import fibre_separated  # noqa: E402
+from models import MOONS, FocalPlane, hex_focal_plane  # noqa: E402
+from models.geometry import forward_kinematics  # noqa: E402
+from models.hybrid import simulate  # noqa: E402
+
+ENVELOPES = {
+    "zones": MOONS,
+    "capsules 4/4": replace(MOONS, envelope=None, alpha_arm_collides=True,
+                            name="MOONS capsules 4/4"),
+    "capsules 8/4": replace(MOONS, envelope=None, alpha_arm_collides=True, w1_mm=8.0,
+                            name="MOONS capsules 8/4"),
+}
+SEPARATIONS_MM = (4.0, 5.59)  # the configuration's MINDIST; the published cases' closest pair
+_QUAD_SEGS = 32               # independent polygons: 0.0012 mm inside a 4 mm disc
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--positioners", type=int, default=19)
+    parser.add_argument("--seeds", type=int, default=50, help="fields for the envelopes")
+    parser.add_argument("--plan-seeds", type=int, default=20, help="fields planned")
+    parser.add_argument("--t-max", type=float, default=120.0)
+    parser.add_argument("--quick", action="store_true", help="5 seeds")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results"
+                                             / "instruments.md"))
+    args = parser.parse_args(argv)
+    seeds = 5 if args.quick else args.seeds
+    plan_seeds = 3 if args.quick else args.plan_seeds
+    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}, numpy "
+             f"{np.__version__}; {date.today()}; {args.positioners} MOONS positioners, "
+             f"{seeds} fields per separation ({plan_seeds} planned)", ""]
+    lines += _envelopes(args.positioners, seeds)
+    lines += [""] + _planning(args.positioners, plan_seeds, args.t_max)
+    text = "\n".join(lines) + "\n"
+    Path(args.out).write_text(text)
+    print(text)
+    return 0
+
+
+def _fields(n: int, separation: float, seeds: int):
+    plane = hex_focal_plane(n, MOONS)
+    for seed in range(seeds):
+        field, assignment = fibre_separated(plane, separation, seed=seed)
+        yield seed, plane, field, assignment
+
+
+def _envelopes(n: int, seeds: int) -> list[str]:
+    lines = ["| fibres ≥ (mm) | envelope | fields with a colliding pair | colliding pairs "
+             "(of neighbour pairs) | targets dropped by the best repair | parity flips |",
+             "|---:|---|---:|---:|---:|---:|"]
+    for separation in SEPARATIONS_MM:
+        counts = {name: [0, 0, 0, 0, 0] for name in ENVELOPES}
+        for _, plane, field, assignment in _fields(n, separation, seeds):
+            for name, spec in ENVELOPES.items():
+                same = FocalPlane(plane.centers, spec)
+                pairs = len(final_pose_collisions(same, assignment))
+                repaired = resolve_final_collisions(same, field, assignment, parities="any")
+                flips = int(np.count_nonzero((repaired.parity != assignment.parity)
+                                             & repaired.assigned))
+                row = counts[name]
+                row[0] += pairs > 0
+                row[1] += pairs
+                row[2] += same.neighbours.shape[0]
+                row[3] += assignment.n_assigned - repaired.n_assigned
+                row[4] += flips
+        total = seeds * n
+        for name, (fields, pairs, neighbours, dropped, flips) in counts.items():
+            lines.append(f"| {separation:g} | {name} | {fields} / {seeds} | {pairs} "
+                         f"({pairs / neighbours:.1%}) | {dropped} / {total} "
+                         f"({dropped / total:.1%}) | {flips} |")
+    return lines
+
+
+def _planning(n: int, seeds: int, t_max: float) -> list[str]:
+    lines = ["| fibres ≥ (mm) | direction | placed / placeable | fields all placed "
+             "| largest fibre error (µm) | collisions (simulator) | collisions (polygons, "
+             "frames and midpoints) | CPU s median (min–max) | plan s median (min–max) |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for separation in SEPARATIONS_MM:
+        for direction in ("reverse", "forward"):
+            placed = placeable = complete = own = independent = 0
+            worst, cpu, plan = 0.0, [], []
+            for seed, plane, field, assignment in _fields(n, separation, seeds):
+                repaired = resolve_final_collisions(plane, field, assignment, parities="any")
+                priorities = np.where(repaired.assigned, field.priority[
+                    np.maximum(repaired.target_of, 0)], 0)
+                started = time.process_time()
+                result = simulate(plane, repaired, direction=direction, t_max=t_max,
+                                  priorities=priorities, seed=seed, record=True)
+                cpu.append(time.process_time() - started)
+                plan.append(result.time_s)
+                got = int(np.count_nonzero(result.converged))
+                placed += got
+                placeable += repaired.n_assigned
+                complete += got == repaired.n_assigned
+                if got:
+                    worst = max(worst, float(np.max(result.fibre_error_mm[result.converged])))
+                own += result.collisions
+                independent += _polygon_collisions(plane, result.trajectory)
+            lines.append(
+                f"| {separation:g} | {direction} | {placed} / {placeable} "
+                f"({placed / max(placeable, 1):.1%}) | {complete} / {seeds} | "
+                f"{worst * 1000:.1f} | {own} | {independent} | {_spread(cpu)} | "
+                f"{_spread(plan)} |")
+    return lines
+
+
+def _spread(values) -> str:
+    return f"{np.median(values):.2f} ({min(values):.2f}–{max(values):.2f})"
+
+
+def _zone_polygons(spec, centers, poses) -> dict[str, np.ndarray]:
+    """Every zone of every positioner in ``poses`` (frames × positioners × 2), placed by this
+    script's own rotation of the zone's vertices (not the kernel's frames) and grown by its
+    radius plus the safety margin."""
+    elbow, ferrule = forward_kinematics(spec, centers, poses[..., 0], poses[..., 1])
+    angle = np.arctan2(ferrule[..., 1] - elbow[..., 1], ferrule[..., 0] - elbow[..., 0])
+    cos, sin = np.cos(angle)[..., None], np.sin(angle)[..., None]
+    out = {}
+    for zone in spec.envelope.zones:
+        u, v = np.asarray(zone.vertices, float).T
+        x = elbow[..., 0, None] + u * cos - v * sin
+        y = elbow[..., 1, None] + u * sin + v * cos
+        corners = np.stack([x, y], axis=-1).reshape(-1, u.size, 2)
+        shapes = (shapely.polygons(corners) if u.size >= 3 else shapely.points(corners[:, 0]))
+        grown = shapely.buffer(shapes, zone.radius_mm + spec.safety_mm, quad_segs=_QUAD_SEGS)
+        out[zone.name] = grown.reshape(poses.shape[:-1])
+    return out
+
+
+def _polygon_collisions(plane, trajectory, chunk: int = 400) -> int:
+    """Frames and midpoints at which some meeting zones of neighbours intersect."""
+    spec, pairs = plane.spec, plane.neighbours
+    if trajectory is None or not pairs.size:
+        return 0
+    middles = (trajectory[1:] + trajectory[:-1]) / 2
+    everything = np.concatenate([trajectory, middles])
+    hits = 0
+    for start in range(0, everything.shape[0], chunk):
+        zones = _zone_polygons(spec, plane.centers, everything[start:start + chunk])
+        touching = np.zeros((zones["fibre"].shape[0], pairs.shape[0]), dtype=bool)
+        for a, b in spec.envelope.meets:
+            for x, y in ((a, b), (b, a)):
+                touching |= shapely.intersects(zones[x][:, pairs[:, 0]],
+                                               zones[y][:, pairs[:, 1]])
+        hits += int(touching.any(axis=1).sum())
+    return hits
+
+
+if __name__ == "__main__":
+    sys.exit(main())
