@@ -121,17 +121,16 @@ class PositionerAutomaton:
         return sweep_samples(self.spec, self.waypoints[a], self.waypoints[b], self.step_mm)
 
     @cached_property
-    def region_parts(self) -> tuple[np.ndarray, np.ndarray]:
-        """The collision geometry of every region as polygons and their region labels.
+    def region_capsules(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The collision geometry of every region as capsules: ``(segments, radii, labels)``,
+        an ``(m, 2, 2)`` array of arm centre lines, their radii and their region labels.
 
         A waypoint region is its arms; a sweep is the arms at every sample of the move. Arms
         are buffered by the safety margin plus :data:`POLYGON_TOLERANCE_MM`, and sweep
         samples by half a sample step more, so their union covers every pose between
-        samples. Two regions of neighbours intersect (some part of one meets some part of the
-        other) when their arms may come closer than ``2 * safety_mm`` — conservative by at
-        most a sample step plus the tolerances. The polygons are kept apart, not united: the
-        STRtree queries of :mod:`models.collisions` need no union, which would cost ten times
-        more than building them.
+        samples. Two regions of neighbours intersect (some capsule of one meets some capsule
+        of the other) when their arms may come closer than ``2 * safety_mm`` — conservative
+        by at most a sample step plus the tolerances.
         """
         w = self.waypoints.shape[0]
         arms = list(self.spec.colliding_arms)
@@ -146,12 +145,21 @@ class PositionerAutomaton:
         radius = (np.array([self.spec.w1_mm, self.spec.w2_mm]) / 2)[None, :] + margin \
             + extra[:, None]
         segments = arm_segments(self.spec, self.center_mm, everything[:, 0], everything[:, 1])
-        lines = shapely.linestrings(segments[:, arms].reshape(-1, 2, 2))
-        radius = radius[:, arms].reshape(-1)
+        out = (np.ascontiguousarray(segments[:, arms].reshape(-1, 2, 2)),
+               np.ascontiguousarray(radius[:, arms].reshape(-1)), np.repeat(label, len(arms)))
+        for array in out:
+            array.setflags(write=False)
+        return out
+
+    @cached_property
+    def region_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        """The capsules of :attr:`region_capsules` as shapely polygons (for drawing and the
+        independent checks) with their region labels. The polygons are kept apart, not
+        united: a union would cost ten times more than building them."""
+        segments, radius, labels = self.region_capsules
+        lines = shapely.linestrings(segments)
         parts = np.where(radius > 0, shapely.buffer(lines, radius, quad_segs=_QUAD_SEGS), lines)
-        labels = np.repeat(label, len(arms))
         parts.setflags(write=False)
-        labels.setflags(write=False)
         return parts, labels
 
     @cached_property

@@ -3,9 +3,9 @@
 A pair specification's states are the collision-free pairs of the two positioners' states (a
 moving state occupies its swept region), its transitions the product transitions that stay
 inside. An obstacle specification restricts one positioner to the states clear of static
-neighbours (unassigned positioners at home). Collision tests run on the cached region
-geometries of :class:`~models.automata.PositionerAutomaton` with a shapely STRtree, all pairs of
-regions at once.
+neighbours (unassigned positioners at home). Collision tests run on the cached region capsules
+of :class:`~models.automata.PositionerAutomaton`: a shapely STRtree of the capsules' centre
+lines proposes the pairs within reach, the exact segment distance decides.
 """
 
 from __future__ import annotations
@@ -15,31 +15,119 @@ import shapely
 
 from models.automata import POLYGON_TOLERANCE_MM, PositionerAutomaton
 from models.focal_plane import FocalPlane
-from models.geometry import arm_polygons, capsule_hull
+from models.geometry import arm_segments, capsule_hull
+from models.segments import segment_distance
 from supervisor import Automaton, sync
 
 __all__ = ["collision_mask", "collision_spec", "obstacle_mask", "obstacle_spec"]
 
 
-def _region_hits(parts_a, parts_b) -> np.ndarray:
-    """Boolean matrix: region r of A meets region s of B.
+_CHUNK = 1 << 16
+"""Candidate capsule pairs measured at once (bounds the memory of a mask)."""
 
-    ``parts_*`` are ``(polygons, region labels)``: one STRtree query over all polygon pairs.
+
+def _groups(capsules):
+    """The capsules of each (region, arm) as a group: its order (capsules sorted by group),
+    CSR offsets, and a bounding capsule — the group's middle capsule with a radius grown by
+    how far any capsule of the group strays from it (the larger end-point distance bounds
+    the Hausdorff distance between two segments)."""
+    segments, radius, labels = capsules
+    arms = np.zeros(labels.size, dtype=np.int64)
+    first = np.r_[True, labels[1:] != labels[:-1]]
+    runs = np.flatnonzero(first)
+    per_sample = np.diff(np.r_[runs, labels.size])
+    # capsules of one sample are consecutive, one per arm: the arm is the position in the run
+    # of equal labels modulo the arms per sample (every region has whole samples)
+    width = int(np.gcd.reduce(per_sample)) if per_sample.size else 1
+    arms = (np.arange(labels.size) - np.repeat(runs, per_sample)) % width
+    key = labels * width + arms
+    order = np.argsort(key, kind="stable")
+    key_sorted = key[order]
+    starts = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    offsets = np.r_[starts, key_sorted.size]
+    middle = order[starts + (offsets[1:] - starts) // 2]
+    owner = np.repeat(np.arange(starts.size), np.diff(offsets))
+    stray = np.maximum(np.hypot(*(segments[order, 0] - segments[middle[owner], 0]).T),
+                       np.hypot(*(segments[order, 1] - segments[middle[owner], 1]).T))
+    grown = np.zeros(starts.size)
+    np.maximum.at(grown, owner, stray + radius[order])
+    return order, offsets, segments[middle], radius[middle], grown, labels[middle]
+
+
+def _near_pairs(seg_a, reach_a, seg_b, reach_b):
+    """Index pairs of capsules closer than ``reach_a + reach_b`` (STRtree on B's lines, the
+    exact segment distance), with that distance."""
+    tree = shapely.STRtree(shapely.linestrings(seg_b))
+    grow = reach_a + float(reach_b.max())
+    low, high = seg_a.min(axis=1) - grow[:, None], seg_a.max(axis=1) + grow[:, None]
+    found_a, found_b = tree.query(shapely.box(low[:, 0], low[:, 1], high[:, 0], high[:, 1]))
+    out_a, out_b, out_gap = [], [], []
+    for start in range(0, found_a.size, _CHUNK):
+        a, b = found_a[start:start + _CHUNK], found_b[start:start + _CHUNK]
+        gap = segment_distance(seg_a[a, 0], seg_a[a, 1], seg_b[b, 0], seg_b[b, 1])
+        near = gap < reach_a[a] + reach_b[b]
+        out_a.append(a[near])
+        out_b.append(b[near])
+        out_gap.append(gap[near])
+    if not out_a:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    return np.concatenate(out_a), np.concatenate(out_b), np.concatenate(out_gap)
+
+
+def _region_hits(capsules_a, capsules_b) -> np.ndarray:
+    """Boolean matrix: region r of A meets region s of B (some capsule of r is closer to some
+    capsule of s than their radii add up to).
+
+    ``capsules_*`` are ``(segments, radii, labels)``. Coarse first: each region's capsules of
+    one arm are bounded by one capsule; bounding capsules apart clear the whole group pair, and
+    middle capsules that meet decide it as a hit. Only the group pairs left in between have
+    their capsules compared pair by pair — the same answer as comparing every pair.
     """
-    (polygons_a, label_a), (polygons_b, label_b) = parts_a, parts_b
+    (seg_a, rad_a, label_a), (seg_b, rad_b, label_b) = capsules_a, capsules_b
     n_a = int(label_a.max()) + 1 if label_a.size else 0
     n_b = int(label_b.max()) + 1 if label_b.size else 0
     hits = np.zeros((n_a, n_b), dtype=bool)
-    if polygons_a.size and polygons_b.size:
-        a, b = shapely.STRtree(polygons_b).query(polygons_a, predicate="intersects")
-        hits[label_a[a], label_b[b]] = True
+    if not (seg_a.size and seg_b.size):
+        return hits
+    order_a, offsets_a, mid_a, mid_rad_a, grown_a, region_a = _groups(capsules_a)
+    order_b, offsets_b, mid_b, mid_rad_b, grown_b, region_b = _groups(capsules_b)
+    ga, gb, gap = _near_pairs(mid_a, grown_a, mid_b, grown_b)
+    sure = gap < mid_rad_a[ga] + mid_rad_b[gb]
+    hits[region_a[ga[sure]], region_b[gb[sure]]] = True
+    ga, gb = ga[~sure], gb[~sure]
+    undecided = ~hits[region_a[ga], region_b[gb]]
+    for a, b in _expand(ga[undecided], gb[undecided], order_a, offsets_a, order_b, offsets_b):
+        gap = segment_distance(seg_a[a, 0], seg_a[a, 1], seg_b[b, 0], seg_b[b, 1])
+        near = gap < rad_a[a] + rad_b[b]
+        hits[label_a[a[near]], label_b[b[near]]] = True
     return hits
+
+
+def _expand(ga, gb, order_a, offsets_a, order_b, offsets_b):
+    """Every capsule pair of the group pairs ``(ga, gb)``, in chunks of about ``_CHUNK``."""
+    size_a = offsets_a[ga + 1] - offsets_a[ga]
+    size_b = offsets_b[gb + 1] - offsets_b[gb]
+    counts = size_a * size_b
+    ends = np.cumsum(counts)
+    begin = 0
+    while begin < ga.size:
+        stop = int(np.searchsorted(ends, (ends[begin - 1] if begin else 0) + _CHUNK,
+                                   side="right"))
+        stop = max(stop, begin + 1)
+        pick = np.arange(begin, stop)
+        total = counts[pick]
+        pair = np.repeat(pick, total)
+        within = np.arange(total.sum()) - np.repeat(np.cumsum(total) - total, total)
+        sb = size_b[pair]
+        yield (order_a[offsets_a[ga[pair]] + within // sb],
+               order_b[offsets_b[gb[pair]] + within % sb])
+        begin = stop
 
 
 def collision_mask(automaton_i: PositionerAutomaton, automaton_j: PositionerAutomaton
                    ) -> np.ndarray:
     """``(n_i, n_j)`` boolean matrix: state s of i and state t of j collide."""
-    hits = _region_hits(automaton_i.region_parts, automaton_j.region_parts)
+    hits = _region_hits(automaton_i.region_capsules, automaton_j.region_capsules)
     return hits[np.ix_(automaton_i.state_region, automaton_j.state_region)]
 
 
@@ -78,9 +166,12 @@ def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
     spec = capsule_hull(focal_plane.spec)   # as the automata's swept regions
     home = (focal_plane.home_poses if poses is None else np.asarray(poses, float))[static]
     arms = list(spec.colliding_arms)
-    polygons = arm_polygons(spec, focal_plane.centers[static], home[:, 0], home[:, 1],
-                            spec.safety_mm + POLYGON_TOLERANCE_MM)[:, arms].reshape(-1)
-    hits = _region_hits(automaton_i.region_parts, (polygons, np.zeros(polygons.size, np.int64)))
+    segments = arm_segments(spec, focal_plane.centers[static], home[:, 0], home[:, 1])
+    radius = np.array([spec.w1_mm, spec.w2_mm]) / 2 + spec.safety_mm + POLYGON_TOLERANCE_MM
+    static_capsules = (np.ascontiguousarray(segments[:, arms].reshape(-1, 2, 2)),
+                       np.tile(radius[arms], static.size), np.zeros(static.size * len(arms),
+                                                                    np.int64))
+    hits = _region_hits(automaton_i.region_capsules, static_capsules)
     blocked = np.zeros(automaton_i.n_regions, dtype=bool)
     blocked[:hits.shape[0]] = hits.any(axis=1)
     return blocked[automaton_i.state_region]

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -13,6 +14,7 @@ from models import FocalPlane, Targets, clearance, hex_focal_plane
 from models.automata import one_phase_abstraction, positioner_automaton, sweep_samples
 from models.collisions import collision_mask, collision_spec, obstacle_spec
 from models.coordination import Schedule, coordination_supervisor, replay
+from models.segments import segment_distance
 from supervisor import Automaton, is_controllable, is_nonblocking, supcon, sync
 from tests.models.strategies import assigned_planes
 
@@ -327,3 +329,37 @@ def test_obstacle_spec_keeps_the_states_clear_of_the_static_neighbour():
     p0 = positioner_automaton(PAIR, 0, a.poses[0], 10)
     spec = obstacle_spec(PAIR, 0, p0, [1])
     assert 0 < spec.n_states <= p0.automaton.n_states
+
+
+def _all_pairs_mask(p0, p1):
+    """Region hits by comparing every capsule pair (no tree, no bounds)."""
+    (sa, ra, la), (sb, rb, lb) = p0.region_capsules, p1.region_capsules
+    hits = np.zeros((p0.n_regions, p1.n_regions), dtype=bool)
+    for k in range(0, sa.shape[0], 128):
+        gap = segment_distance(sa[k:k + 128, None, 0], sa[k:k + 128, None, 1],
+                               sb[None, :, 0], sb[None, :, 1])
+        a, b = np.nonzero(gap < ra[k:k + 128, None] + rb[None, :])
+        hits[la[k + a], lb[b]] = True
+    return hits[np.ix_(p0.state_region, p1.state_region)]
+
+
+def _polygon_mask(p0, p1):
+    """Region hits by shapely polygon intersection (the independent model)."""
+    (pa, la), (pb, lb) = p0.region_parts, p1.region_parts
+    hits = np.zeros((p0.n_regions, p1.n_regions), dtype=bool)
+    a, b = shapely.STRtree(pb).query(pa, predicate="intersects")
+    hits[la[a], lb[b]] = True
+    return hits[np.ix_(p0.state_region, p1.state_region)]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
+       st.sampled_from(["grid", "path", "routes"]), st.sampled_from([20.0, 30.0, 45.0]))
+def test_collision_mask_equals_every_capsule_pair(a0, b0, a1, b1, model, resolution):
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
+    p1 = positioner_automaton(PAIR, 1, (a1, b1), resolution, model=model)
+    mask = collision_mask(p0, p1)
+    assert (mask == _all_pairs_mask(p0, p1)).all()
+    # the polygons are inscribed in the capsules (at most 0.005 mm inside): every polygon hit
+    # is a capsule hit
+    assert not (_polygon_mask(p0, p1) & ~mask).any()
