@@ -25,6 +25,12 @@ zone pair (zones placed by this script's own rotations, grown by the safety marg
 frame and every midpoint between frames. CPU seconds and plan durations are medians with the
 range.
 
+Part 3, grid-model masks. The collision mask of two neighbouring positioners' grid automata
+(``models.collisions.collision_mask``) at several resolutions, against the polygon method it
+replaced (shapely STRtree ``intersects`` over every buffered sweep capsule), on the same
+automata; median of three runs and the range. The polygon method is skipped where it would take
+minutes.
+
 There is no external peer: the MOONS software is not on the package index.
 
 Run: ``python benchmarks/bench_instruments.py`` (50 seeds; about five minutes), or
@@ -81,6 +87,7 @@ def main(argv=None) -> int:
              f"{seeds} fields per separation ({plan_seeds} planned)", ""]
     lines += _envelopes(args.positioners, seeds)
     lines += [""] + _planning(args.positioners, plan_seeds, args.t_max)
+    lines += [""] + _masks((15.0, 5.0, 2.0) if args.quick else (15.0, 10.0, 5.0, 2.0, 1.0))
     text = "\n".join(lines) + "\n"
     Path(args.out).write_text(text)
     print(text)
@@ -152,6 +159,44 @@ def _planning(n: int, seeds: int, t_max: float) -> list[str]:
                 f"({placed / max(placeable, 1):.1%}) | {complete} / {seeds} | "
                 f"{worst * 1000:.1f} | {own} | {independent} | {_spread(cpu)} | "
                 f"{_spread(plan)} |")
+    return lines
+
+
+POLYGON_METHOD_UP_TO = 200_000_000   # capsule pairs A × B past which the old method takes minutes
+
+
+def _masks(resolutions) -> list[str]:
+    from models.automata import positioner_automaton
+    from models.collisions import collision_mask
+
+    lines = ["| spec | resolution (°) | states | capsules | mask s median (min–max) "
+             "| polygon method s | ratio |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for spec in (MOONS, ENVELOPES["capsules 8/4"]):
+        plane = FocalPlane([[0.0, 0.0], [spec.pitch_mm, 0.0]], spec)
+        for resolution in resolutions:
+            a = positioner_automaton(plane, 0, (60.0, 240.0), resolution, model="grid")
+            b = positioner_automaton(plane, 1, (160.0, 120.0), resolution, model="grid")
+            times = []
+            for _ in range(3):
+                started = time.perf_counter()
+                mask = collision_mask(a, b)
+                times.append(time.perf_counter() - started)
+            size = a.region_capsules[0].shape[0] * b.region_capsules[0].shape[0]
+            polygon, ratio = "not run", ""
+            if size <= POLYGON_METHOD_UP_TO:
+                (pa, la), (pb, lb) = a.region_parts, b.region_parts
+                started = time.perf_counter()
+                found = shapely.STRtree(pb).query(pa, predicate="intersects")
+                hits = np.zeros((a.n_regions, b.n_regions), dtype=bool)
+                hits[la[found[0]], lb[found[1]]] = True
+                seconds = time.perf_counter() - started
+                old = hits[np.ix_(a.state_region, b.state_region)]
+                assert not (old & ~mask).any()      # every polygon hit is a capsule hit
+                polygon, ratio = f"{seconds:.2f}", f"{seconds / np.median(times):.0f}×"
+            lines.append(f"| {spec.name} | {resolution:g} | {a.automaton.n_states:,} × "
+                         f"{b.automaton.n_states:,} | {a.region_capsules[0].shape[0]:,} × "
+                         f"{b.region_capsules[0].shape[0]:,} | {_spread(times)} | {polygon} "
+                         f"| {ratio} |")
     return lines
 
 
