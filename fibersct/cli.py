@@ -259,11 +259,17 @@ def _assign(args: argparse.Namespace) -> int:
     from assignment.metrics import final_pose_collisions
     from fibersct.plots import plot_assignments
     from models import FocalPlane, Targets, hex_focal_plane, random_targets
+    from models.instrument import read_layout, read_target_list
 
     try:
-        plane = FocalPlane.from_csv(args.plane) if args.plane else hex_focal_plane(
-            args.positioners)
-        if args.targets:
+        if args.layout:
+            plane = read_layout(args.layout)
+        else:
+            plane = FocalPlane.from_csv(args.plane) if args.plane else hex_focal_plane(
+                args.positioners)
+        if args.targets and Path(args.targets).suffix.lower() != ".csv":
+            field = read_target_list(args.targets, plane).targets   # an instrument list
+        elif args.targets:
             field = Targets.from_csv(args.targets)
         else:
             field = random_targets(plane, max(1, round(args.targets_per_positioner
@@ -422,9 +428,13 @@ def build_parser() -> argparse.ArgumentParser:
                             help="a hexagonal plane of N positioners (default 37)")
     assign_cmd.add_argument("--plane", metavar="CSV",
                             help="positioner centres from a CSV file (x_mm, y_mm) instead")
-    assign_cmd.add_argument("--targets", metavar="CSV",
-                            help="targets from a CSV file (x_mm, y_mm[, priority]); default "
-                                 "a seeded random field")
+    assign_cmd.add_argument("--layout", metavar="FILE",
+                            help="positioners (and their spec) from a MOONS configuration "
+                                 "file or a wok layout CSV instead")
+    assign_cmd.add_argument("--targets", metavar="FILE",
+                            help="targets from a CSV file (x_mm, y_mm[, priority]) or an "
+                                 "instrument target list (id r theta parity priority; its "
+                                 "positions and priorities); default a seeded random field")
     assign_cmd.add_argument("--targets-per-positioner", type=_finite_float, default=1.0,
                             metavar="X", help="random field size per positioner (default 1)")
     assign_cmd.add_argument("--assigners", nargs="+", choices=list(ASSIGNERS), metavar="NAME",

@@ -23,7 +23,7 @@ from models.targets import Targets
 __all__ = ["PLAN_COLUMNS", "ObservationPlan", "plan_observation"]
 
 PLAN_COLUMNS = ("id", "r_mm", "theta_deg", "parity", "priority", "status", "fibre_error_um",
-                "arrival_s")
+                "arrival_s", "blocked_by")
 """The columns of ``plan.csv``: one row per positioner."""
 
 
@@ -58,7 +58,9 @@ class ObservationPlan:
                            fibre_error_um=round(float(result.fibre_error_mm[p]) * 1000, 3)
                            if reached else None,
                            arrival_s=round(float(result.time_to_converge[p]), 3)
-                           if reached else None)
+                           if reached else None,
+                           blocked_by=None if reached else " ".join(
+                               str(int(plane.ids[q])) for q in result.blocked.get(p, [])))
             rows.append(row)
         return rows
 

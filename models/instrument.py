@@ -12,7 +12,8 @@ Three formats, each read and written (see docs/geometry.md and the examples unde
   own joint limits. Joint angles are the instrument's: beta from its datum.
 - **Target list** (``.txt``): one target per line, whitespace separated: ``id r θ parity
   priority``, or ``r_centre θ_centre r θ parity priority`` naming the positioner by its centre;
-  parity ``R`` (right armed, +1) or ``L`` (left armed, −1).
+  parity ``R`` (right armed, +1) or ``L`` (left armed, −1). The MOONS test cases' variant
+  ``r_centre θ_centre r θ left right priority`` gives the parity as two 0/1 flags.
 - **Wok layout** (``.csv``): robot centres, columns ``x_wok, y_wok`` (or ``xWok, yWok``,
   ``x_mm, y_mm``, ``x, y``) and optionally ``positioner_id`` (or ``robotID``).
 
@@ -340,7 +341,8 @@ class TargetList:
 def read_target_list(path: str | Path, focal_plane: FocalPlane) -> TargetList:
     """Read a target list for ``focal_plane``: ``id r θ parity priority`` lines (the
     positioner by its id), or ``r_centre θ_centre r θ parity priority`` (by its centre, matched
-    within :data:`CENTRE_MATCH_MM`). ``#`` starts a comment.
+    within :data:`CENTRE_MATCH_MM`), or ``r_centre θ_centre r θ left right priority`` (the
+    parity as two 0/1 flags). ``#`` starts a comment.
 
     Examples
     --------
@@ -356,10 +358,12 @@ def read_target_list(path: str | Path, focal_plane: FocalPlane) -> TargetList:
         words = raw.split("#", 1)[0].split()
         if not words:
             continue
-        if len(words) not in (5, 6):
+        if len(words) not in (5, 6, 7):
             raise ValueError(f"{path}:{number}: expected 5 columns (id r theta parity "
-                             f"priority) or 6 (r_centre theta_centre r theta parity "
-                             f"priority), got {len(words)}")
+                             f"priority), 6 (r_centre theta_centre r theta parity priority) "
+                             f"or 7 (… left right priority), got {len(words)}")
+        if len(words) == 7:
+            words = words[:4] + [_flag_parity(path, number, words[4:6]), words[6]]
         p = _positioner_of(path, number, words[:-4], focal_plane)
         if p in first:
             raise ValueError(f"{path}:{number}: positioner {int(focal_plane.ids[p])} already "
@@ -380,6 +384,14 @@ def read_target_list(path: str | Path, focal_plane: FocalPlane) -> TargetList:
         priority.append(int(rank))
     return TargetList(Targets(np.array(xy).reshape(-1, 2), np.array(priority, np.int64)),
                       np.array(positioner, np.int64), np.array(parity, np.int64))
+
+
+def _flag_parity(path: Path, line: int, flags: list[str]) -> str:
+    """``L`` or ``R`` from the ``left right`` 0/1 flags of the MOONS test cases."""
+    if sorted(flags) != ["0", "1"]:
+        raise ValueError(f"{path}:{line}: parity flags {' '.join(flags)!r} must be '1 0' "
+                         f"(left) or '0 1' (right)")
+    return "L" if flags[0] == "1" else "R"
 
 
 def _word_number(path: Path, line: int, word: str, name: str) -> float:

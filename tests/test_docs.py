@@ -54,13 +54,20 @@ def _blocks(page: Path, language: str) -> list[tuple[int, str]]:
     return found
 
 
+def _scratch(tmp_path: Path) -> Path:
+    """A scratch directory for a page's blocks, holding the repository's ``examples/`` (the
+    docs read them by that relative path, as a user in a clone does)."""
+    (tmp_path / "examples").symlink_to(ROOT / "examples", target_is_directory=True)
+    return tmp_path
+
+
 def _pages(language: str) -> list[Path]:
     return [p for p in PAGES if _blocks(p, language)]
 
 
 @pytest.mark.parametrize("page", _pages("python"), ids=lambda p: p.name)
 def test_python_blocks_run_and_print_what_they_promise(page, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.chdir(_scratch(tmp_path))
     printed: dict[tuple[str, int], str] = {}
 
     def recording_print(*args, **kwargs):
@@ -99,6 +106,7 @@ def _skipped(command: str) -> str | None:
 
 @pytest.mark.parametrize("page", _pages("bash"), ids=lambda p: p.name)
 def test_bash_blocks_run(page, tmp_path):
+    tmp_path = _scratch(tmp_path)
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}"
                                  f"{os.environ.get('PATH', '')}", "MPLBACKEND": "Agg"}
     for first, block in _blocks(page, "bash"):

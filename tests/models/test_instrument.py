@@ -107,6 +107,15 @@ def test_target_list_round_trip(tmp_path, plane, data):
         assert np.abs(back.targets.xy - field.targets.xy).max(initial=0) < TOLERANCE_MM
 
 
+def test_the_flag_variant_reads_left_then_right(tmp_path):
+    plane = read_configuration(EXAMPLE).focal_plane
+    path = tmp_path / "flags.txt"
+    path.write_text("0 0 21.1819 99.5548 0 1 1\n25.2587 330 48.5184 336.0675 1 0 2\n")
+    field = read_target_list(path, plane)
+    assert field.parity.tolist() == [1, -1]
+    assert field.positioner.tolist() == [0, 1]
+
+
 def test_wok_layout_round_trip(tmp_path):
     plane = FocalPlane([[0, 0], [22.4, 0], [11.2, 19.4]], SDSS_V, ids=[5, 9, 2])
     back = read_wok_layout(write_wok_layout(tmp_path / "wok.csv", plane))
@@ -148,6 +157,7 @@ def test_non_utf8_configuration_names_the_line(tmp_path):
 
 @pytest.mark.parametrize("line, message", [
     ("14 21.0 99.0 R", r"txt:2: expected 5 columns"),
+    ("25.2587 330 21.0 99.0 1 1 1", r"txt:2: parity flags '1 1' must be '1 0' \(left\)"),
     ("99 21.0 99.0 R 1", r"txt:2: no positioner has id 99"),
     ("x 21.0 99.0 R 1", r"txt:2: positioner id 'x' is not a whole number"),
     ("15 21.0 99.0 Q 1", r"txt:2: parity 'Q' is not R or L"),

@@ -103,3 +103,22 @@ def test_hybrid_study_on_a_configuration_layout(tmp_path, capsys):
     record = json.loads((out / "results.jsonl").read_text().splitlines()[0])
     assert record["population"] == 7
     assert record["max_fibre_error_um"] is None or record["max_fibre_error_um"] <= 20.0
+
+
+def test_colliding_final_poses_are_planned_around_not_raised(tmp_path):
+    from assignment.metrics import final_pose_collisions
+    from assignment.scenarios import fibre_separated
+    from models.instrument import TargetList, write_target_list
+
+    plane = read_configuration(CONFIG).focal_plane
+    field, a = fibre_separated(plane, 4.0, seed=0)
+    hits = final_pose_collisions(plane, a)
+    assert len(hits) == 1                      # one pair of final poses collides
+    targets = write_target_list(tmp_path / "colliding.txt", plane,
+                                TargetList(field, np.arange(7), a.parity.astype(int)))
+    rows = plan_observation(CONFIG, targets).rows()
+    blocked = [r for r in rows if r["status"] == "blocked"]
+    assert len(blocked) == 1 and blocked[0]["id"] in plane.ids[hits[0]].tolist()
+    assert blocked[0]["blocked_by"]            # names the neighbour that keeps it home
+    resolved = plan_observation(CONFIG, targets, final_collisions="resolve").rows()
+    assert all(r["status"] == "reached" for r in resolved)   # a parity flip clears it
