@@ -9,7 +9,10 @@ preparation tool hands out targets, blind to the arms). ``--seeds`` fields per s
 
 Part 1, envelopes. For each envelope, on the same fields:
 
-- ``zones`` — the MOONS avoidance zones (``models.MOONS``);
+- ``zones`` — the MOONS avoidance zones (``models.MOONS``), as the configuration gives them;
+- ``zones, 2016 code`` — the zones as the 2016 MOONS conflict check draws them: the metrology
+  rectangle as wide as the arm (4 mm, not ``W4`` 5), without its triangle, the datum
+  actuator from the beta joint (no rear part ``D2``);
 - ``capsules 4/4`` — whole-arm capsules with the configured widths, alpha arms colliding;
 - ``capsules 8/4`` — the paper's Table 1 widths.
 
@@ -56,11 +59,14 @@ from assignment import resolve_final_collisions  # noqa: E402
 from assignment.metrics import final_pose_collisions  # noqa: E402
 from assignment.scenarios import fibre_separated  # noqa: E402
 from models import MOONS, FocalPlane, hex_focal_plane  # noqa: E402
+from models.envelope import moons_zones  # noqa: E402
 from models.geometry import forward_kinematics  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 
 ENVELOPES = {
     "zones": MOONS,
+    "zones, 2016 code": replace(MOONS, envelope=moons_zones(
+        17.0, metrology_width_mm=4.0, metrology_triangle_mm=0.0, datum_rear_mm=0.0)),
     "capsules 4/4": replace(MOONS, envelope=None, alpha_arm_collides=True,
                             name="MOONS capsules 4/4"),
     "capsules 8/4": replace(MOONS, envelope=None, alpha_arm_collides=True, w1_mm=8.0,

@@ -26,6 +26,7 @@ from models.collisions import collision_mask, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
 from models.plans import Plan, timed_plan
+from models.sweep import SWEEP_TOLERANCE_MM, step_displacement_mm
 from supervisor import Automaton, StateLimitError, supcon
 from supervisor.symbolic import NodeLimitError, cudd_available, require_cudd, symbolic_supcon
 
@@ -425,9 +426,12 @@ def replay(focal_plane: FocalPlane, schedule: Schedule, step_mm: float = 0.05) -
     Positioners run their automata; between two events every moving positioner may be
     anywhere on its segment, so a moving positioner is checked at every sample of its sweep
     (``step_mm`` apart at most, for any arm point) against every sample of each neighbour
-    (moving or at a waypoint; unassigned neighbours at home). Clearances are exact capsule
-    distances (:func:`models.geometry.clearance`), independent of the shapely regions the
-    specifications used.
+    (moving or at a waypoint; unassigned neighbours at home). Clearances are exact
+    (:func:`models.geometry.clearance`), independent of the regions the specifications used.
+    Between samples a pair's clearance is at least the sampled minimum less half of each
+    sample step; where that bound is more than ``SWEEP_TOLERANCE_MM`` below the collision
+    distance while the samples clear it, the pair is sampled again eight times finer, up to
+    three times, and a bound that still falls short counts as a collision.
     """
     spec = focal_plane.spec
     automata = schedule.automata
@@ -438,27 +442,41 @@ def replay(focal_plane: FocalPlane, schedule: Schedule, step_mm: float = 0.05) -
             owner[event] = i
     home = focal_plane.home_poses
 
-    def samples_of(i: int) -> np.ndarray:
+    def samples_of(i: int, step: float) -> np.ndarray:
         if i not in automata:
             return home[i][None, :]
         a = automata[i]
         move = a.move_of_state[state[i]]
         if move[0] < 0:
             return a.waypoints[a.state_region[state[i]]][None, :]
-        return sweep_samples(spec, a.waypoints[move[0]], a.waypoints[move[1]], step_mm)
+        return sweep_samples(spec, a.waypoints[move[0]], a.waypoints[move[1]], step)
+
+    def spacing(samples: np.ndarray) -> float:
+        """The most any arm point moves between consecutive samples."""
+        if samples.shape[0] < 2:
+            return 0.0
+        return float(step_displacement_mm(spec, samples[0], samples[1]))
+
+    d_c = 2 * spec.safety_mm
 
     def check(i: int, j: int) -> float:
-        si, sj = samples_of(i), samples_of(j)
-        gap = clearance(spec, focal_plane.centers[i], si[:, None, :], focal_plane.centers[j],
-                        sj[None, :, :])
-        return float(np.min(gap))
+        step = step_mm
+        for _ in range(4):
+            si, sj = samples_of(i, step), samples_of(j, step)
+            gap = float(np.min(clearance(spec, focal_plane.centers[i], si[:, None, :],
+                                         focal_plane.centers[j], sj[None, :, :])))
+            bound = gap - (spacing(si) + spacing(sj)) / 2
+            if gap < d_c or bound >= d_c - SWEEP_TOLERANCE_MM:
+                return gap
+            step /= 8
+        return bound
 
     minimum, collisions = math.inf, []
     for i, j in focal_plane.neighbours.tolist():
         if i in automata or j in automata:
             gap = check(i, j)
             minimum = min(minimum, gap)
-            if gap < 2 * spec.safety_mm:
+            if gap < d_c:
                 collisions.append((-1, i, j, gap))
     for k, event in enumerate(schedule.events):
         if event not in owner:
@@ -475,7 +493,7 @@ def replay(focal_plane: FocalPlane, schedule: Schedule, step_mm: float = 0.05) -
         for j in focal_plane.neighbours_of(i).tolist():
             gap = check(i, j)
             minimum = min(minimum, gap)
-            if gap < 2 * spec.safety_mm:
+            if gap < d_c:
                 collisions.append((k, min(i, j), max(i, j), gap))
     at_target = all(state[i] == a.target_state for i, a in automata.items())
     return ReplayReport(minimum, collisions, at_target, len(schedule.events))

@@ -42,6 +42,7 @@ from models.geometry import (
     segments_clearance,
 )
 from models.placement import place_given_up
+from models.sweep import SWEEP_TOLERANCE_MM, swept_clearance
 
 __all__ = ["APPROACHES", "DIRECTIONS", "HybridResult", "simulate"]
 
@@ -527,8 +528,8 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
         proposal[:, 1] = np.clip(proposal[:, 1], beta_limits[:, 0], beta_limits[:, 1])
         d_new = None
         if field.safety_brake and pairs.size:
-            proposal, d_new, checked = _brake(spec, centers, q, proposal, i_of, j_of, d_c,
-                                              rank_now, d, reach_mm)
+            proposal, d_new, d_low, checked = _brake(spec, centers, q, proposal, i_of, j_of,
+                                                     d_c, rank_now, d, reach_mm)
         velocity = (proposal - q) / dt
         # deadlocks: both neighbours of a close pair reverse (approach → retreat) together
         toward = np.einsum("ij,ij->i", velocity, -error)
@@ -552,19 +553,27 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
                 & (escape_until < t)
             escape_until[stuck] = t + field.escape_s
         rank_now = np.where(escape_until >= t, priority + 1e6, priority)
-        q = proposal
         if pairs.size:
             if d_new is None:
-                segments = arm_segments(spec, centers, q[:, 0], q[:, 1])
+                segments = arm_segments(spec, centers, proposal[:, 0], proposal[:, 1])
                 d_new = segments_clearance(spec, segments[i_of], segments[j_of])
                 known = d_new
+                d_low = d_new.copy()
+                near = np.flatnonzero(np.minimum(d, d_new) < d_c + reach_mm)
+                if near.size:   # the smallest clearance between the frames, not only at them
+                    a, b = i_of[near], j_of[near]
+                    d_low[near] = swept_clearance(spec, centers[a], q[a], proposal[a],
+                                                  centers[b], q[b], proposal[b], d_c,
+                                                  ends=(d[near], d_new[near]))
             else:  # exact where the brake checked, a lower bound elsewhere
                 known = np.where(checked, d_new, d - reach_mm)
-            hit = d_new < d_c
+                d_low = np.where(checked, d_low, d - reach_mm)
+            hit = (d_new < d_c) | (d_low < d_c - SWEEP_TOLERANCE_MM)
             onset = hit & ~colliding
             for p in np.flatnonzero(onset).tolist():
                 collision_pairs.append((t, int(i_of[p]), int(j_of[p])))
             colliding = hit
+        q = proposal
         if trajectory is not None:
             trajectory.append(q.copy())
     _, ferrule = forward_kinematics(spec, centers, q[:, 0], q[:, 1])
@@ -599,26 +608,40 @@ def _repulsion(i_of, j_of, d, grad_i, grad_j, d_c, avoidance_mm, gain, assigned,
 
 
 def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
-    """Undo moves that would collide: the lower-ranked positioner of a violating pair goes
-    back to its pose of the step before, then both if needed, until no pair violates (the
-    previous configuration is collision-free, so this ends). Only pairs closer than
-    ``d_c + reach_mm`` (``reach_mm``: the most a step can close a pair's clearance) can
-    violate, so only those are checked. Returns the poses, the clearances of the checked pairs
-    after the step, and which pairs were checked."""
+    """Undo moves that would collide at any time of the step: the lower-ranked positioner of a
+    violating pair goes back to its pose of the step before, then both if needed, until no
+    pair violates (the previous configuration is collision-free, so this ends).
+
+    A pair violates when its clearance at the new frame is below ``d_c``, or its clearance
+    over the step (:func:`models.sweep.swept_clearance`, a certified bound between the
+    frames) is more than ``SWEEP_TOLERANCE_MM`` below, unless it was already below and is
+    opening. Only pairs closer than ``d_c + reach_mm`` (``reach_mm``: the most a step can
+    close a pair's clearance) can violate, so only those are checked. Returns the poses, the
+    clearances of the checked pairs after the step and their smallest over the step, and
+    which pairs were checked."""
     checked = before < d_c + reach_mm
     after = before.copy()
+    lowest = before.copy()
     candidates = np.flatnonzero(checked)
     if candidates.size == 0:
-        return proposal, after, checked
+        return proposal, after, lowest, checked
     ci, cj = i_of[candidates], j_of[candidates]
+    start = before[candidates]
     segments = arm_segments(spec, centers, proposal[:, 0], proposal[:, 1])
     now = segments_clearance(spec, segments[ci], segments[cj])
+
+    def over_step(pick):
+        a, b = ci[pick], cj[pick]
+        return swept_clearance(spec, centers[a], q[a], proposal[a], centers[b], q[b],
+                               proposal[b], d_c, ends=(start[pick], now[pick]))
+
+    low = over_step(np.arange(candidates.size))
     held = np.zeros(centers.shape[0], dtype=bool)   # positioners already sent back
     for _ in range(8):
-        after[candidates] = now
-        bad = (now < d_c) & (now < before[candidates])
+        after[candidates], lowest[candidates] = now, low
+        bad = ((now < d_c) | (low < d_c - SWEEP_TOLERANCE_MM)) & ((start >= d_c) | (now < start))
         if not bad.any():
-            return proposal, after, checked
+            return proposal, after, lowest, checked
         bi, bj = ci[bad], cj[bad]
         lower = np.where(rank[bi] < rank[bj], bi, bj)
         higher = np.where(rank[bi] < rank[bj], bj, bi)
@@ -635,7 +658,9 @@ def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
         held |= moved_now
         affected = np.flatnonzero(moved_now[ci] | moved_now[cj])  # only these pairs changed
         now[affected] = segments_clearance(spec, segments[ci[affected]], segments[cj[affected]])
+        low[affected] = over_step(affected)
     moved = np.unique(np.concatenate([ci, cj]))
     proposal[moved] = q[moved]
     after[candidates] = clearance(spec, centers[ci], proposal[ci], centers[cj], proposal[cj])
-    return proposal, after, checked
+    lowest[candidates] = np.minimum(after[candidates], start)
+    return proposal, after, lowest, checked

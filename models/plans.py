@@ -26,6 +26,7 @@ import numpy as np
 from models.automata import PositionerAutomaton, max_displacement_mm
 from models.focal_plane import FocalPlane
 from models.geometry import clearance, joint_speeds_deg_s, move_seconds
+from models.sweep import SWEEP_TOLERANCE_MM, step_displacement_mm, swept_clearance
 
 __all__ = ["Plan", "PlanReplay", "replay_plan", "timed_plan"]
 
@@ -127,8 +128,9 @@ def _knots(knots: list, duration: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PlanReplay:
-    """What :func:`replay_plan` saw: the smallest clearance (mm) and the time, pair and
-    clearance of every sample where two arms came closer than ``2 * safety_mm``."""
+    """What :func:`replay_plan` saw: the smallest clearance (mm) at the samples and the time,
+    pair and clearance of every sample — or stretch between samples — where two arms came
+    closer than ``2 * safety_mm``."""
 
     min_clearance_mm: float
     collisions: list
@@ -136,11 +138,32 @@ class PlanReplay:
     at_target: bool
 
 
+def _between_samples(spec, centers, chunk, i, j, gap, d_c):
+    """``(sample, pair, clearance)`` of the stretches between consecutive samples, clear at
+    both ends, that the certified bound cannot keep above the collision distance."""
+    if chunk.shape[0] < 2:
+        return []
+    ends_ok = (gap[:-1] >= d_c) & (gap[1:] >= d_c)
+    spread = (step_displacement_mm(spec, chunk[:-1, i], chunk[1:, i])
+              + step_displacement_mm(spec, chunk[:-1, j], chunk[1:, j]))
+    doubt = ends_ok & ((gap[:-1] + gap[1:] - spread) / 2 < d_c - SWEEP_TOLERANCE_MM)
+    s, p = np.nonzero(doubt)
+    if not s.size:
+        return []
+    low = swept_clearance(spec, centers[i[p]], chunk[s, i[p]], chunk[s + 1, i[p]],
+                          centers[j[p]], chunk[s, j[p]], chunk[s + 1, j[p]], d_c,
+                          ends=(gap[s, p], gap[s + 1, p]))
+    bad = low < d_c - SWEEP_TOLERANCE_MM
+    return list(zip(s[bad].tolist(), p[bad].tolist(), low[bad].tolist()))
+
+
 def replay_plan(focal_plane: FocalPlane, plan: Plan, target_poses=None,
                 step_mm: float = 0.05) -> PlanReplay:
     """Execute a plan in continuous geometry: every neighbour pair at times close enough that
-    no arm point moves more than ``step_mm`` between samples, by the exact capsule
-    clearance (free positioners at home). ``target_poses`` (all positioners) checks that
+    no arm point moves more than ``step_mm`` between samples, by the exact clearance (free
+    positioners at home), and between the samples by the certified bound of
+    :func:`models.sweep.swept_clearance` (a stretch more than ``SWEEP_TOLERANCE_MM`` below the
+    collision distance is a collision too). ``target_poses`` (all positioners) checks that
     every planned positioner ends there."""
     spec = focal_plane.spec
     pairs = focal_plane.neighbours
@@ -156,15 +179,19 @@ def replay_plan(focal_plane: FocalPlane, plan: Plan, target_poses=None,
         poses[:, i, 1] = np.interp(times, knots[:, 0], knots[:, 2])
     minimum, collisions = math.inf, []
     centers = focal_plane.centers
+    d_c = 2 * spec.safety_mm
     if pairs.size:
+        i, j = pairs[:, 0], pairs[:, 1]
         for lo in range(0, count, 256):
-            chunk = poses[lo:lo + 256]
-            gap = clearance(spec, centers[pairs[:, 0]], chunk[:, pairs[:, 0]],
-                            centers[pairs[:, 1]], chunk[:, pairs[:, 1]])
+            chunk = poses[lo:lo + 257]             # one sample of overlap: the stretches join
+            gap = clearance(spec, centers[i], chunk[:, i], centers[j], chunk[:, j])
             minimum = min(minimum, float(gap.min()))
-            for s, p in zip(*np.nonzero(gap < 2 * spec.safety_mm)):
-                collisions.append((float(times[lo + s]), int(pairs[p, 0]), int(pairs[p, 1]),
+            for s, p in zip(*np.nonzero(gap[:256] < d_c)):
+                collisions.append((float(times[lo + s]), int(i[p]), int(j[p]),
                                    float(gap[s, p])))
+            between = _between_samples(spec, centers, chunk, i, j, gap, d_c)
+            for s, p, low in between:
+                collisions.append((float(times[lo + s]), int(i[p]), int(j[p]), low))
     at_target = True
     if target_poses is not None:
         goal = np.asarray(target_poses, dtype=float)

@@ -1,0 +1,111 @@
+"""Clearance in continuous time: a certified lower bound while two positioners move.
+
+Frames are not enough: two arms can pass closer between two frames than at either. When a
+positioner's pose moves along a straight joint-space segment from ``start`` to ``end``, no
+point of its arms moves farther than ``L = alpha_reach · |Δalpha| + beta_reach · |Δbeta|``
+(radians; :attr:`PositionerSpec.alpha_reach_mm
+<models.geometry.PositionerSpec.alpha_reach_mm>` bounds the distance of any arm point from
+the centre, ``beta_reach_mm`` from the elbow), and over a fraction ``1/m`` of the move no
+farther than ``L/m``. The clearance of a pair changes no faster than its two displacements
+together, so between samples ``k`` and ``k + 1`` of ``m`` it stays above
+``(g_k + g_{k+1} − (L_a + L_b)/m) / 2``. :func:`swept_clearance` evaluates that bound and
+halves the intervals whose bound is below the threshold (only those: the refinement follows
+the closest approach) until every interval's bound is within :data:`SWEEP_TOLERANCE_MM` of
+the threshold or above, a sample falls below it, or :data:`MAX_DEPTH` halvings are made.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from models.geometry import PositionerSpec, clearance
+
+__all__ = ["MAX_DEPTH", "SWEEP_TOLERANCE_MM", "step_displacement_mm", "swept_clearance"]
+
+SWEEP_TOLERANCE_MM = 1e-3
+"""How far below the threshold the certified bound may stay (1 µm of a 1 mm margin): a pair
+whose samples all clear the threshold and whose bound is within this of it is accepted. Without
+it a pair that comes to rest exactly at the threshold could never be certified."""
+MAX_DEPTH = 16
+"""Halvings of one interval at most (65,536 sub-steps); an interval still undecided counts as
+below the threshold."""
+
+
+def step_displacement_mm(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
+    """The farthest any arm point moves along the joint-space segments ``start → end``
+    (arrays ``(..., 2)`` of degrees).
+
+    Examples
+    --------
+    >>> from models.geometry import PAPER
+    >>> round(float(step_displacement_mm(PAPER, (0, 0), (1, 0))), 4)   # 27 mm × 1°
+    0.4712
+    """
+    delta = np.radians(np.abs(np.asarray(end_deg, float) - np.asarray(start_deg, float)))
+    return spec.alpha_reach_mm * delta[..., 0] + spec.beta_reach_mm * delta[..., 1]
+
+
+def swept_clearance(spec: PositionerSpec, center_a, start_a, end_a, center_b, start_b, end_b,
+                    threshold_mm: float, ends=None) -> np.ndarray:
+    """The smallest clearance of each pair while A moves ``start_a → end_a`` and B moves
+    ``start_b → end_b`` in the same time, as far as it matters for ``threshold_mm``.
+
+    Arrays of ``(m, 2)`` poses and centres, one row per pair. Where the result is at least
+    ``threshold_mm − SWEEP_TOLERANCE_MM`` the pair provably stays that far apart during the
+    whole move; below, either a sampled pose is below the threshold (the value is that
+    sample's clearance) or the bound could not be lifted within :data:`MAX_DEPTH` halvings
+    (the value is the bound). ``ends`` may pass the clearances at the two ends.
+
+    Examples
+    --------
+    >>> from models.geometry import PAPER
+    >>> # A's extended arm swings through B's, which points back at A: clear at both ends
+    >>> a0, a1 = np.array([[60.0, 0.0]]), np.array([[-60.0, 0.0]])
+    >>> b = np.array([[180.0, 0.0]])
+    >>> ends = [clearance(PAPER, [0, 0], p, [40, 0], b) for p in (a0, a1)]
+    >>> bool(min(ends) > 1.0)
+    True
+    >>> bool(swept_clearance(PAPER, [[0, 0]], a0, a1, [[40, 0]], b, b, 1.0)[0] < 1.0)
+    True
+    """
+    start_a, end_a = np.asarray(start_a, float), np.asarray(end_a, float)
+    start_b, end_b = np.asarray(start_b, float), np.asarray(end_b, float)
+    center_a = np.broadcast_to(np.asarray(center_a, float), start_a.shape)
+    center_b = np.broadcast_to(np.asarray(center_b, float), start_b.shape)
+    if ends is None:
+        ends = (clearance(spec, center_a, start_a, center_b, start_b),
+                clearance(spec, center_a, end_a, center_b, end_b))
+    g0, g1 = (np.asarray(e, float).reshape(-1) for e in ends)
+    spread = step_displacement_mm(spec, start_a, end_a) + step_displacement_mm(spec, start_b,
+                                                                              end_b)
+    accept = threshold_mm - SWEEP_TOLERANCE_MM
+    low = np.minimum(np.minimum(g0, g1), (g0 + g1 - spread) / 2)
+    # open intervals: pair, start and end times, clearances at both ends
+    pair = np.flatnonzero((low < accept) & (np.minimum(g0, g1) >= threshold_mm))
+    t0, t1 = np.zeros(pair.size), np.ones(pair.size)
+    ga, gb = g0[pair], g1[pair]
+    low[pair] = np.inf            # rebuilt from the intervals that close
+    failed = np.zeros(low.size, dtype=bool)
+    for _ in range(MAX_DEPTH):
+        if not pair.size:
+            break
+        middle = (t0 + t1) / 2
+        gm = clearance(spec, center_a[pair], start_a[pair] + middle[:, None]
+                       * (end_a[pair] - start_a[pair]), center_b[pair],
+                       start_b[pair] + middle[:, None] * (end_b[pair] - start_b[pair]))
+        below = gm < threshold_mm
+        np.minimum.at(low, pair[below], gm[below])
+        failed[pair[below]] = True
+        # two halves per interval; a half is closed when its bound reaches ``accept``
+        pair = np.concatenate([pair, pair])
+        t_lo, t_hi = np.concatenate([t0, middle]), np.concatenate([middle, t1])
+        g_lo, g_hi = np.concatenate([ga, gm]), np.concatenate([gm, gb])
+        bound = (g_lo + g_hi - spread[pair] * (t_hi - t_lo)) / 2
+        done = bound >= accept
+        np.minimum.at(low, pair[done], np.minimum(bound[done], np.minimum(g_lo, g_hi)[done]))
+        keep = ~done & ~failed[pair]
+        pair, t0, t1, ga, gb = pair[keep], t_lo[keep], t_hi[keep], g_lo[keep], g_hi[keep]
+    if pair.size:                 # undecided after MAX_DEPTH halvings: the bound stands
+        bound = (ga + gb - spread[pair] * (t1 - t0)) / 2
+        np.minimum.at(low, pair, bound)
+    return low
