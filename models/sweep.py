@@ -29,6 +29,8 @@ it a pair that comes to rest exactly at the threshold could never be certified."
 MAX_DEPTH = 16
 """Halvings of one interval at most (65,536 sub-steps); an interval still undecided counts as
 below the threshold."""
+FIRST_SPLITS = 64
+"""The finest first split of a step, before halving."""
 
 
 def step_displacement_mm(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
@@ -80,12 +82,36 @@ def swept_clearance(spec: PositionerSpec, center_a, start_a, end_a, center_b, st
                                                                               end_b)
     accept = threshold_mm - SWEEP_TOLERANCE_MM
     low = np.minimum(np.minimum(g0, g1), (g0 + g1 - spread) / 2)
-    # open intervals: pair, start and end times, clearances at both ends
+    # open intervals: pair, start and end times, clearances at both ends. A first uniform
+    # split per pair, as fine as its margin at the ends asks (one batch instead of many
+    # halvings), then halvings where the bound still falls short
     pair = np.flatnonzero((low < accept) & (np.minimum(g0, g1) >= threshold_mm))
-    t0, t1 = np.zeros(pair.size), np.ones(pair.size)
-    ga, gb = g0[pair], g1[pair]
-    low[pair] = np.inf            # rebuilt from the intervals that close
+    margin = np.minimum(g0[pair], g1[pair]) - accept
+    first = np.clip(np.ceil(spread[pair] / (2 * margin)), 1, FIRST_SPLITS).astype(np.int64)
+    pair = np.repeat(pair, first)
+    offset = np.arange(pair.size) - np.repeat(np.cumsum(first) - first, first)
+    step = 1.0 / np.repeat(first, first)
+    t0, t1 = offset * step, (offset + 1) * step
+    inner = t0 > 0
+    g_start = g0[pair].copy()
+    if inner.any():
+        u = pair[inner]
+        g_start[inner] = clearance(spec, center_a[u], start_a[u] + t0[inner, None]
+                                   * (end_a[u] - start_a[u]), center_b[u], start_b[u]
+                                   + t0[inner, None] * (end_b[u] - start_b[u]))
+    last = np.r_[t0[1:] == 0, True] if pair.size else np.zeros(0, bool)
+    g_end = np.where(last, g1[pair], np.r_[g_start[1:], 0.0] if pair.size else g_start)
+    ga, gb = g_start, g_end
+    low[np.unique(pair)] = np.inf            # rebuilt from the intervals that close
     failed = np.zeros(low.size, dtype=bool)
+    below = ga < threshold_mm                # a sample of the first split is already below
+    np.minimum.at(low, pair[below], ga[below])
+    failed[pair[below]] = True
+    bound = (ga + gb - spread[pair] * (t1 - t0)) / 2
+    done = bound >= accept
+    np.minimum.at(low, pair[done], np.minimum(bound[done], np.minimum(ga, gb)[done]))
+    keep = ~done & ~failed[pair]
+    pair, t0, t1, ga, gb = pair[keep], t0[keep], t1[keep], ga[keep], gb[keep]
     for _ in range(MAX_DEPTH):
         if not pair.size:
             break
