@@ -1,0 +1,136 @@
+"""SDSS-V robots, as the kaiju comparison of docs/hybrid.md draws them: every robot home.
+
+Layouts: hexagonal planes of 37, 127 and 547 ``SDSS_V`` robots and a 500-robot plane (the
+first 500 cells of the hexagonal spiral: the SDSS wok's own layout file is not in the project,
+so this stands in for it). Targets: for each robot a random pose, alpha and beta uniform over
+their limits; robots whose pose collides with a neighbour's are drawn again until no final
+poses collide (what the kaiju comparison did). Each plane is planned by the reverse hybrid
+planner (equal priorities), ``--seeds`` fields per layout.
+
+A row gives the robots that reached their targets, the runs in which all did, CPU seconds
+(median and range), the plan's duration at the spec's 30 rpm (median and range) against the
+lower bound (the slowest robot's solo move), and collisions by the simulator's continuous-time
+count. ``--polygons`` adds an independent check (shapely polygons of the beta arms, grown by
+the 2 mm buffer, at every frame and midpoint) on the layouts up to 127 robots.
+
+Peer: kaiju (SDSS-V's planner, MDP2 mode) is not on the package index here; its figures, from
+the same protocol, are quoted in the table header of docs/hybrid.md.
+
+Run: ``python benchmarks/bench_sdss.py`` (about five minutes) or ``--quick`` (37 and 127, two
+seeds). Writes ``benchmarks/results/sdss.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from assignment import Assignment  # noqa: E402
+from models import SDSS_V, Targets, hex_focal_plane  # noqa: E402
+from models.geometry import arm_polygons, collides, forward_kinematics, move_seconds  # noqa: E402
+from models.hybrid import simulate  # noqa: E402
+
+LAYOUTS = {"hex 37": 37, "hex 127": 127, "hex 547": 547, "500 robots": 500}
+MAX_DRAWS = 200   # redraws of one robot's pose before the field is given up
+
+
+def collision_free_poses(plane, rng) -> np.ndarray:
+    """Random poses, robots in collision drawn again until none are."""
+    spec = plane.spec
+    n = plane.n_positioners
+    limits = np.array([spec.alpha_limits_deg, spec.beta_limits_deg])   # one spec, no offsets
+    low, high = np.tile(limits[:, 0], (n, 1)), np.tile(limits[:, 1], (n, 1))
+    poses = rng.uniform(low, high)
+    pairs = plane.neighbours
+    for _ in range(MAX_DRAWS):
+        hit = collides(spec, plane.centers[pairs[:, 0]], poses[pairs[:, 0]],
+                       plane.centers[pairs[:, 1]], poses[pairs[:, 1]])
+        if not hit.any():
+            return poses
+        again = np.unique(pairs[hit].ravel())
+        again = again[rng.permutation(again.size)[:max(1, again.size // 2)]]
+        poses[again] = rng.uniform(low[again], high[again])
+    raise RuntimeError(f"no collision-free poses for {n} robots in {MAX_DRAWS} rounds")
+
+
+def field_of(plane, poses) -> tuple[Targets, Assignment]:
+    _, ferrule = forward_kinematics(plane.spec, plane.centers, poses[:, 0], poses[:, 1])
+    targets = Targets(ferrule)
+    parity = np.where(np.sin(np.radians(poses[:, 1])) >= 0, 1, -1)
+    pairs = [(p, p) for p in range(plane.n_positioners)]
+    return targets, Assignment.from_pairs(plane, targets, pairs, parity=parity,
+                                          method="random poses")
+
+
+def polygon_hits(plane, trajectory) -> int:
+    """Frames and midpoints at which beta-arm polygons (grown by the buffer) of neighbours
+    intersect."""
+    spec, pairs = plane.spec, plane.neighbours
+    everything = np.concatenate([trajectory, (trajectory[1:] + trajectory[:-1]) / 2])
+    hits = 0
+    for frame in everything:
+        arms = arm_polygons(spec, plane.centers, frame[:, 0], frame[:, 1], spec.safety_mm)[:, 1]
+        hits += int(shapely.intersects(arms[pairs[:, 0]], arms[pairs[:, 1]]).any())
+    return hits
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--t-max", type=float, default=30.0)
+    parser.add_argument("--polygons", action="store_true")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "sdss.md"))
+    args = parser.parse_args(argv)
+    layouts = {k: v for k, v in LAYOUTS.items() if v <= 127} if args.quick else LAYOUTS
+    seeds = 2 if args.quick else args.seeds
+    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}, numpy "
+             f"{np.__version__}; {date.today()}; SDSS_V, reverse planner, {seeds} seeds", "",
+             "| layout | reached | runs complete | CPU s median (min–max) | plan s median "
+             "(min–max) | lower bound s median | collisions (simulator) | collisions "
+             "(polygons) |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, n in layouts.items():
+        plane = hex_focal_plane(n, SDSS_V)
+        reached = complete = collisions = 0
+        polygons: int | str = 0 if args.polygons and n <= 127 else "not run"
+        cpu, plan, bound = [], [], []
+        for seed in range(seeds):
+            poses = collision_free_poses(plane, np.random.default_rng(seed))
+            _, assignment = field_of(plane, poses)
+            started = time.process_time()
+            result = simulate(plane, assignment, direction="reverse", t_max=args.t_max,
+                              seed=seed, record=polygons != "not run")
+            cpu.append(time.process_time() - started)
+            plan.append(result.time_s)
+            bound.append(float(move_seconds(SDSS_V, plane.home_poses, poses).max()))
+            got = int(np.count_nonzero(result.converged))
+            reached += got
+            complete += got == n
+            collisions += result.collisions
+            if isinstance(polygons, int) and result.trajectory is not None:
+                polygons += polygon_hits(plane, result.trajectory)
+        lines.append(f"| {name} | {reached}/{n * seeds} | {complete}/{seeds} | "
+                     f"{_spread(cpu)} | {_spread(plan)} | {np.median(bound):.2f} | "
+                     f"{collisions} | {polygons} |")
+        print(lines[-1], flush=True)
+    text = "\n".join(lines) + "\n"
+    Path(args.out).write_text(text)
+    print(text)
+    return 0
+
+
+def _spread(values) -> str:
+    return f"{np.median(values):.2f} ({min(values):.2f}–{max(values):.2f})"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
