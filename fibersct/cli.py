@@ -161,11 +161,13 @@ def _study_from(args: argparse.Namespace):
     command = args.command
     populations = args.populations or (PAPER_POPULATIONS[command] if args.paper else None)
     scenarios = args.scenarios or (PAPER_SCENARIOS if args.paper else None)
+    if args.targets and not args.scenarios:
+        scenarios = 1                       # a targets file is one field
     options = dict(assigners=tuple(args.assigners or
                                    (tuple(ASSIGNERS) if args.paper else DEFAULT_ASSIGNERS)),
                    seed=args.seed, targets_per_positioner=args.targets_per_positioner,
                    field=args.field, final_collisions=args.final_collisions,
-                   spec=args.spec, layout=args.layout)
+                   spec=args.spec, layout=args.layout, targets=args.targets)
     if populations:
         options["populations"] = tuple(populations)
     if scenarios:
@@ -339,6 +341,10 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
     parser.add_argument("--layout", metavar="FILE",
                         help="positioner centres from a MOONS configuration file or a wok "
                              "layout CSV instead of hexagonal patches (fixes the population)")
+    parser.add_argument("--targets", metavar="FILE",
+                        help="the field from a file instead of random draws: a CSV (x_mm, "
+                             "y_mm[, priority]) or an instrument target list; with "
+                             "--scenarios 1")
     parser.add_argument("--jobs", type=_positive_int, default=default_jobs(), metavar="N",
                         help="worker processes (default: all cores, here "
                              f"{default_jobs()}; 1 runs in this process)")

@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from functools import lru_cache
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -25,7 +26,7 @@ from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, check_positioners, hex_focal_plane
 from models.geometry import PRESETS, preset
 from models.hybrid import DIRECTIONS, simulate
-from models.instrument import read_layout
+from models.instrument import read_layout, read_target_list
 from models.targets import MAX_TARGETS, Targets, clustered_targets, random_targets
 
 FINAL_COLLISIONS = ("keep", "resolve")
@@ -72,9 +73,20 @@ def _plane(population: int, spec: str = "PAPER", layout: str | None = None) -> F
     return hex_focal_plane(population, preset(spec))
 
 
+@lru_cache(maxsize=4)
+def _field_file(path: str, plane: FocalPlane) -> Targets:
+    """A field from a CSV (``x_mm, y_mm[, priority]``) or an instrument target list."""
+    if Path(path).suffix.lower() == ".csv":
+        return Targets.from_csv(path)
+    return read_target_list(path, plane).targets
+
+
 def scenario_field(study, population: int, scenario: int) -> tuple[FocalPlane, Targets]:
-    """The focal plane and the target field of one scenario of ``study``."""
+    """The focal plane and the target field of one scenario of ``study`` (the study's
+    ``targets`` file when it has one)."""
     plane = _plane(population, study.spec, study.layout)
+    if study.targets is not None:
+        return plane, _field_file(study.targets, plane)
     n_targets = max(1, round(study.targets_per_positioner * population))
     draw = FIELDS[study.field]
     return plane, draw(plane, n_targets, seed=task_seed(study.seed, population, scenario, 0))
@@ -92,8 +104,17 @@ class _Study:
     final_collisions: str = "keep"
     spec: str = "PAPER"
     layout: str | None = None
+    targets: str | None = None
 
     def __post_init__(self):
+        if self.targets is not None:
+            if self.scenarios != 1:
+                raise ValueError(f"scenarios: the targets file {self.targets} fixes the field; "
+                                 f"give --scenarios 1, got {self.scenarios}")
+            population = self.layout is not None or len(tuple(self.populations)) == 1
+            if not population:
+                raise ValueError("populations: a targets file is for one plane; give one "
+                                 "population or a --layout")
         if self.spec not in PRESETS:
             raise ValueError(f"unknown positioner spec {self.spec!r}; choose one of "
                              f"{', '.join(PRESETS)}")

@@ -122,3 +122,16 @@ def test_colliding_final_poses_are_planned_around_not_raised(tmp_path):
     assert blocked[0]["blocked_by"]            # names the neighbour that keeps it home
     resolved = plan_observation(CONFIG, targets, final_collisions="resolve").rows()
     assert all(r["status"] == "reached" for r in resolved)   # a parity flip clears it
+
+
+def test_a_study_on_a_targets_file(tmp_path, capsys):
+    out = tmp_path / "study"
+    code = main(["states", "--spec", "MOONS", "--layout", CONFIG, "--targets", TARGETS,
+                 "--assigners", "optimal", "--final-collisions", "resolve", "--resolution",
+                 "60", "--jobs", "1", "--out", str(out), "--format", "json"])
+    assert code == 0
+    records = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
+    assert len(records) == 1 and records[0]["assigned"] == 7      # the file's seven targets
+    assert main(["hybrid", "--targets", TARGETS, "--scenarios", "3", "--out",
+                 str(tmp_path / "other")]) == 2
+    assert "fixes the field; give --scenarios 1" in capsys.readouterr().err
