@@ -7,10 +7,19 @@ algorithms are plain functions over automata.
 
 from supervisor.automaton import Automaton
 from supervisor.composition import product, sync
+from supervisor.determinization import determinize
 from supervisor.errors import FormatError, ModelError, StateLimitError, SupervisorError
 from supervisor.genfile import read_gen, write_gen
 from supervisor.interchange import from_json, to_dot, to_json
-from supervisor.languages import complement, language_equal, language_included, prefix_closure
+from supervisor.languages import (
+    complement,
+    concatenation,
+    kleene_star,
+    language_equal,
+    language_included,
+    prefix_closure,
+    union,
+)
 from supervisor.minimization import minimize
 from supervisor.projection import project
 from supervisor.reachability import accessible, coaccessible, trim
@@ -19,7 +28,8 @@ from supervisor.synthesis import is_controllable, is_nonblocking, supcon
 __all__ = [
     "Automaton", "accessible", "coaccessible", "trim", "sync", "product", "supcon",
     "is_controllable", "is_nonblocking", "minimize", "language_equal", "language_included",
-    "project", "complement", "prefix_closure", "read_gen", "write_gen", "to_json", "from_json",
+    "project", "complement", "prefix_closure", "union", "concatenation", "kleene_star",
+    "determinize", "read_gen", "write_gen", "to_json", "from_json",
     "to_dot",
     "ModelError", "StateLimitError", "FormatError", "SupervisorError",
 ]

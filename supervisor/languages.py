@@ -1,14 +1,19 @@
-"""Comparisons of marked languages."""
+"""Marked languages: comparisons and the regular operations (complement, prefix closure,
+union, concatenation, Kleene star)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from supervisor.automaton import Automaton
+from supervisor.budget import StateBudget
 from supervisor.composition import compose
+from supervisor.determinization import subsets, tables
+from supervisor.errors import ModelError
 from supervisor.reachability import accessible, trim
 
-__all__ = ["complement", "language_equal", "language_included", "prefix_closure"]
+__all__ = ["complement", "concatenation", "kleene_star", "language_equal", "language_included",
+           "prefix_closure", "union"]
 
 
 def _completed(automaton: Automaton, events: tuple[str, ...], flags: np.ndarray) -> Automaton:
@@ -108,3 +113,109 @@ def prefix_closure(automaton: Automaton) -> Automaton:
                      trimmed.event, trimmed.dst, np.ones(trimmed.n_states, dtype=bool),
                      trimmed.init, state_labels=trimmed.state_labels, presorted=True,
                      check=False, name=trimmed.name)
+
+
+def _alphabet(*automata: Automaton) -> tuple[tuple[str, ...], np.ndarray]:
+    """The union of the alphabets (in order of first appearance) with controllability, which
+    must agree where an event is shared."""
+    names: dict[str, bool] = {}
+    for automaton in automata:
+        for e, flag in zip(automaton.events, automaton.controllable.tolist()):
+            if e in names and names[e] != flag:
+                raise ModelError(f"event {e!r} is controllable in one automaton and not in "
+                                 f"the other")
+            names.setdefault(e, bool(flag))
+    return tuple(names), np.array(list(names.values()), dtype=bool)
+
+
+def _side_by_side(automata, names):
+    """The automata's transitions as one state space (the second's states after the
+    first's): ``(offsets, moves, silent, marked)`` for :func:`subsets`."""
+    index = {e: k for k, e in enumerate(names)}
+    offsets, src, event, dst, marked = [], [], [], [], []
+    total = 0
+    for automaton in automata:
+        offsets.append(total)
+        remap = np.array([index[e] for e in automaton.events], dtype=np.int64)
+        src.append(automaton.src + total)
+        event.append(remap[automaton.event] if automaton.n_transitions else
+                     np.zeros(0, np.int64))
+        dst.append(automaton.dst + total)
+        marked.append(automaton.marked)
+        total += automaton.n_states
+    moves, silent = tables(total, np.concatenate(src), np.concatenate(event),
+                           np.concatenate(dst))
+    return offsets, moves, silent, np.concatenate(marked)
+
+
+def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automaton:
+    """The deterministic automaton of Lm(a) ∪ Lm(b) and L(a) ∪ L(b) over the union of the
+    alphabets (libFAUDES's ``LanguageUnion``): both side by side, two initial states, made
+    deterministic by subset construction.
+
+    Examples
+    --------
+    >>> a = Automaton.from_transitions([(0, "a", 1)], 0, [1], ["a"])
+    >>> b = Automaton.from_transitions([(0, "b", 1)], 0, [1], ["b"])
+    >>> u = union(a, b)
+    >>> u.n_states, u.events, language_included(a, u) and language_included(b, u)
+    (3, ('a', 'b'), True)
+    """
+    names, flags = _alphabet(a, b)
+    parts = [x for x in (a, b) if x.n_states]
+    offsets, moves, silent, marked = _side_by_side(parts, names)
+    with StateBudget("union", max_states) as budget:
+        return subsets([x.init + o for x, o in zip(parts, offsets)], moves, silent, marked,
+                       names, flags, budget)
+
+
+def concatenation(a: Automaton, b: Automaton, max_states: int | None = None) -> Automaton:
+    """The deterministic automaton of Lm(a)·Lm(b) (libFAUDES's ``LanguageConcatenate``):
+    silent moves from every marked state of ``a`` to the initial state of ``b``, only ``b``'s
+    marked states marked. Its closed language is L(a) ∪ Lm(a)·L(b).
+
+    Examples
+    --------
+    >>> a = Automaton.from_transitions([(0, "a", 1)], 0, [1], ["a"])
+    >>> b = Automaton.from_transitions([(0, "b", 1)], 0, [1], ["b"])
+    >>> ab = concatenation(a, b)
+    >>> ab.n_states, [ab.events[e] for e in ab.event.tolist()]
+    (3, ['a', 'b'])
+    """
+    names, flags = _alphabet(a, b)
+    if not (a.n_states and b.n_states):
+        return Automaton.empty(names, flags)
+    (_, start_b), moves, silent, marked = _side_by_side([a, b], names)
+    for state in np.flatnonzero(a.marked).tolist():
+        silent.setdefault(state, []).append(start_b + b.init)
+    marked = marked.copy()
+    marked[:a.n_states] = False
+    with StateBudget("concatenation", max_states) as budget:
+        return subsets([a.init], moves, silent, marked, names, flags, budget)
+
+
+def kleene_star(automaton: Automaton, max_states: int | None = None) -> Automaton:
+    """The deterministic automaton of Lm(automaton)* (libFAUDES's ``KleeneClosure``): a new
+    marked initial state with a silent move to the old one, and silent moves back to it from
+    every marked state.
+
+    Examples
+    --------
+    >>> ab = Automaton.from_transitions([(0, "a", 1), (1, "b", 2)], 0, [2], ["a", "b"])
+    >>> star = kleene_star(ab)                     # (ab)*: ε, ab, abab, …
+    >>> from supervisor import minimize
+    >>> star.n_states, minimize(star).n_states, bool(star.marked[star.init])
+    (3, 2, True)
+    """
+    names, flags = automaton.events, automaton.controllable
+    if not automaton.n_states:
+        return Automaton(1, names, flags, np.zeros(0, np.int64), np.zeros(0, np.int64),
+                         np.zeros(0, np.int64), np.array([True]), 0)
+    _, moves, silent, marked = _side_by_side([automaton], names)
+    new = automaton.n_states
+    silent.setdefault(new, []).append(automaton.init)
+    for state in np.flatnonzero(automaton.marked).tolist():
+        silent.setdefault(state, []).append(new)
+    with StateBudget("kleene_star", max_states) as budget:
+        return subsets([new], moves, silent, np.concatenate([marked, [True]]), names, flags,
+                       budget)

@@ -1,4 +1,5 @@
-"""Natural projection onto a sub-alphabet, made deterministic by subset construction."""
+"""Natural projection onto a sub-alphabet, made deterministic by subset construction
+(:mod:`supervisor.determinization`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.budget import StateBudget
+from supervisor.determinization import subsets, tables
 from supervisor.errors import ModelError
 
 __all__ = ["project"]
@@ -50,59 +52,8 @@ def project(automaton: Automaton, events: Iterable[str],
     new_index[kept] = np.arange(len(kept))
     observable = new_index[automaton.event] >= 0
 
-    # silent closure of single states, through unobservable transitions
-    silent_src = automaton.src[~observable].tolist()
-    silent_dst = automaton.dst[~observable].tolist()
-    silent: dict[int, list[int]] = {}
-    for s, d in zip(silent_src, silent_dst):
-        silent.setdefault(s, []).append(d)
-
-    def closure(states: Iterable[int]) -> frozenset[int]:
-        seen = set(states)
-        stack = list(seen)
-        while stack:
-            for d in silent.get(stack.pop(), ()):
-                if d not in seen:
-                    seen.add(d)
-                    stack.append(d)
-        return frozenset(seen)
-
-    moves: dict[int, list[tuple[int, int]]] = {}
-    for s, e, d in zip(automaton.src[observable].tolist(),
-                       new_index[automaton.event[observable]].tolist(),
-                       automaton.dst[observable].tolist()):
-        moves.setdefault(s, []).append((e, d))
+    moves, silent = tables(automaton.n_states, automaton.src,
+                           np.where(observable, new_index[automaton.event], -1), automaton.dst)
     with StateBudget("project", max_states) as budget:
-        return _subsets(automaton, names, flags, closure, moves, budget)
-
-
-def _subsets(automaton, names, flags, closure, moves, budget: StateBudget) -> Automaton:
-    """The subset construction over the observable moves (the reachable subsets only)."""
-    marked = automaton.marked
-    start = closure([automaton.init])
-    elements = len(start)  # a subset's members cost memory like transitions do
-    subsets = {start: 0}
-    queue = [start]
-    src: list[int] = []
-    ev: list[int] = []
-    dst: list[int] = []
-    while queue:
-        current = queue.pop()
-        successors: dict[int, set[int]] = {}
-        for s in current:
-            for e, d in moves.get(s, ()):
-                successors.setdefault(e, set()).add(d)
-        for e in sorted(successors):
-            target = closure(successors[e])
-            if target not in subsets:
-                subsets[target] = len(subsets)
-                elements += len(target)
-                budget.check(len(subsets), len(src) + elements)
-                queue.append(target)
-            src.append(subsets[current])
-            ev.append(e)
-            dst.append(subsets[target])
-    is_marked = np.array([bool(marked[list(s)].any()) for s in subsets], dtype=bool)
-    return Automaton(len(subsets), names, flags, np.array(src, np.int64), np.array(ev, np.int64),
-                     np.array(dst, np.int64), is_marked, 0,
-                     name=automaton.name)
+        return subsets([automaton.init], moves, silent, automaton.marked, names, flags,
+                       budget, automaton.name)

@@ -183,3 +183,53 @@ def test_complement_and_prefix_closure_match_libfaudes(a):
     assert language_equal(complement(complement(a)), trim(a))
     assert not language_included(prefix_closure(a), complement(prefix_closure(a))) or \
         trim(a).n_states == 0
+
+
+@EXAMPLES
+@given(automata(max_states=5), automata(max_states=5))
+def test_union_and_concatenation_match_libfaudes(a, b):
+    from supervisor import concatenation, union
+
+    for ours, peer in ((union, faudes.LanguageUnion), (concatenation,
+                                                       faudes.LanguageConcatenate)):
+        theirs = faudes.System()
+        peer(to_faudes(a), to_faudes(b), theirs)
+        mine = ours(a, b)
+        assert faudes.LanguageEquality(to_faudes(mine), theirs), ours.__name__
+        assert language_equal(mine, from_faudes(theirs)), ours.__name__
+    # the languages the definitions promise, checked with our own inclusion test
+    u = union(a, b)
+    assert language_included(a, u) and language_included(b, u)
+
+
+@EXAMPLES
+@given(automata(max_states=5))
+def test_kleene_star_and_determinize_match_libfaudes(a):
+    from supervisor import determinize, kleene_star
+
+    theirs = faudes.System(to_faudes(a))
+    faudes.KleeneClosure(theirs)
+    mine = kleene_star(a)
+    if trim(a).n_states:       # libFAUDES returns the empty generator for Lm = ∅; ∅* = {ε}
+        assert faudes.LanguageEquality(to_faudes(mine), theirs)
+        assert language_equal(mine, from_faudes(theirs))
+    else:
+        just_empty_string = Automaton(1, a.events, a.controllable, np.zeros(0, np.int64),
+                                      np.zeros(0, np.int64), np.zeros(0, np.int64),
+                                      np.array([True]), 0)
+        assert language_equal(mine, just_empty_string)
+    assert bool(mine.marked[mine.init])                      # the empty string is in it
+    assert language_included(a, mine) or trim(a).n_states == 0
+    # a nondeterministic copy: every transition doubled into a twin state, plus silent moves
+    rows = [(s, a.events[e], d) for s, e, d in zip(a.src.tolist(), a.event.tolist(),
+                                                   a.dst.tolist())]
+    twins = rows + [(s, e, ("twin", d)) for s, e, d in rows] + \
+        [(("twin", d), None, d) for _, _, d in rows]
+    marked = np.flatnonzero(a.marked).tolist()
+    if a.n_states:
+        d = determinize(twins, a.init, marked, events=a.events,
+                        controllable=a.controllable_events)
+        assert language_equal(d, a)
+        peer = faudes.System()
+        faudes.Deterministic(to_faudes(a), peer)
+        assert faudes.LanguageEquality(to_faudes(d), peer)
