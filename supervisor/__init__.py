@@ -11,6 +11,7 @@ from supervisor.determinization import determinize
 from supervisor.errors import FormatError, ModelError, StateLimitError, SupervisorError
 from supervisor.genfile import read_gen, write_gen
 from supervisor.interchange import from_json, to_dot, to_json
+from supervisor.isomorphism import isomorphic, isomorphism_map
 from supervisor.languages import (
     complement,
     concatenation,
@@ -29,7 +30,8 @@ __all__ = [
     "Automaton", "accessible", "coaccessible", "trim", "sync", "product", "supcon",
     "is_controllable", "is_nonblocking", "minimize", "language_equal", "language_included",
     "project", "complement", "prefix_closure", "union", "concatenation", "kleene_star",
-    "determinize", "read_gen", "write_gen", "to_json", "from_json",
+    "determinize", "isomorphic", "isomorphism_map", "read_gen", "write_gen", "to_json",
+    "from_json",
     "to_dot",
     "ModelError", "StateLimitError", "FormatError", "SupervisorError",
 ]
