@@ -150,8 +150,12 @@ def _side_by_side(automata, names):
 
 def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automaton:
     """The deterministic automaton of Lm(a) ∪ Lm(b) and L(a) ∪ L(b) over the union of the
-    alphabets (libFAUDES's ``LanguageUnion``): both side by side, two initial states, made
-    deterministic by subset construction.
+    alphabets (libFAUDES's ``LanguageUnion``).
+
+    The subset construction of the two side by side only ever holds one state of each (or
+    none once one has no move), so it is built as a product: the reachable pairs ``(p, q)``
+    with ``p`` or ``q`` "gone", breadth-first over the transition tables, a level at a time.
+    A pair is marked when either member is.
 
     Examples
     --------
@@ -162,11 +166,63 @@ def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automato
     (3, ('a', 'b'), True)
     """
     names, flags = _alphabet(a, b)
-    parts = [x for x in (a, b) if x.n_states]
-    offsets, moves, silent, marked = _side_by_side(parts, names)
+    if not (a.n_states or b.n_states):
+        return Automaton.empty(names, flags)
+    table_a, table_b = _table_over(a, names), _table_over(b, names)
+    width = b.n_states + 1                       # pair code: (p + 1) · width + (q + 1)
+    start = (a.init + 1 if a.n_states else 0) * width + (b.init + 1 if b.n_states else 0)
+    # states are numbered in the order found (level by level, codes ascending in a level):
+    # sources come out sorted, as the Automaton stores them
+    seen = np.array([start], dtype=np.int64)          # every code found, sorted
+    number_of_seen = np.zeros(1, dtype=np.int64)      # their state numbers
+    frontier, frontier_numbers = seen.copy(), number_of_seen.copy()
+    found = [seen.copy()]
+    src, event, dst = [], [], []
     with StateBudget("union", max_states) as budget:
-        return subsets([x.init + o for x, o in zip(parts, offsets)], moves, silent, marked,
-                       names, flags, budget)
+        while frontier.size:
+            p, q = frontier // width - 1, frontier % width - 1
+            next_p = np.where(p[:, None] >= 0, table_a[np.maximum(p, 0)], -1)
+            next_q = np.where(q[:, None] >= 0, table_b[np.maximum(q, 0)], -1)
+            row, col = np.nonzero((next_p >= 0) | (next_q >= 0))
+            codes = (next_p[row, col] + 1) * width + (next_q[row, col] + 1)
+            src.append(frontier_numbers[row])
+            event.append(col)
+            dst.append(codes)
+            fresh = np.unique(codes)
+            at = np.searchsorted(seen, fresh)
+            known = seen[np.minimum(at, seen.size - 1)] == fresh
+            fresh, at = fresh[~known], at[~known]
+            fresh_numbers = np.arange(seen.size, seen.size + fresh.size, dtype=np.int64)
+            seen = np.insert(seen, at, fresh)         # stays sorted: a copy, no sort
+            number_of_seen = np.insert(number_of_seen, at, fresh_numbers)
+            found.append(fresh)
+            budget.check(seen.size, sum(x.size for x in src))
+            frontier, frontier_numbers = fresh, fresh_numbers
+    codes_in_order = np.concatenate(found)
+    state_dst = number_of_seen[np.searchsorted(seen, np.concatenate(dst))]
+    return Automaton(seen.size, names, flags, np.concatenate(src), np.concatenate(event),
+                     state_dst, _pair_marked(codes_in_order, width, a.marked, b.marked), 0,
+                     presorted=True)
+
+
+def _table_over(automaton: Automaton, names: tuple[str, ...]) -> np.ndarray:
+    """The transition table with its columns in the order of ``names`` (-1: undefined)."""
+    table = np.full((automaton.n_states, len(names)), -1, dtype=np.int64)
+    if automaton.n_states:
+        own = automaton.table()
+        for k, e in enumerate(names):
+            if e in automaton.events:
+                table[:, k] = own[:, automaton.events.index(e)]
+    return table
+
+
+def _pair_marked(codes: np.ndarray, width: int, marked_a, marked_b) -> np.ndarray:
+    p, q = codes // width - 1, codes % width - 1
+    in_a = (p >= 0) & np.asarray(marked_a, bool)[np.maximum(p, 0)] if len(marked_a) else \
+        np.zeros(codes.size, bool)
+    in_b = (q >= 0) & np.asarray(marked_b, bool)[np.maximum(q, 0)] if len(marked_b) else \
+        np.zeros(codes.size, bool)
+    return in_a | in_b
 
 
 def concatenation(a: Automaton, b: Automaton, max_states: int | None = None) -> Automaton:
