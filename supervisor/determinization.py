@@ -140,3 +140,119 @@ def determinize(transitions, init, marked, events=None, controllable=(), *,
     with StateBudget("determinize", max_states) as budget:
         return subsets([labels[s] for s in starts], moves, silent, is_marked, names, flags,
                        budget, name)
+
+
+_HASH_SEED = 0x5EED
+
+
+def table_subsets(table: np.ndarray, init_states, silent_src, silent_dst, marked: np.ndarray,
+                  names: tuple[str, ...], flags: np.ndarray, budget: StateBudget,
+                  name: str = "") -> Automaton:
+    """The subset construction over a deterministic transition ``table`` (``n × events``,
+    -1 undefined) with silent moves ``silent_src[k] → silent_dst[k]``, a level of subsets at
+    a time with array operations.
+
+    Subsets are sorted member arrays; they are told apart by two independent 64-bit sums of
+    random weights of their members (a wrong merge needs both to collide: about 2^-128 per
+    pair) and then by their sizes.
+    """
+    n, k = table.shape
+    rng = np.random.default_rng(_HASH_SEED)
+    weight = rng.integers(1, 2**63, size=(2, n), dtype=np.uint64)
+    silent_src = np.asarray(silent_src, np.int64)
+    silent_dst = np.asarray(silent_dst, np.int64)
+    order = np.argsort(silent_src, kind="stable")
+    silent_src, silent_dst = silent_src[order], silent_dst[order]
+
+    def close(owner: np.ndarray, member: np.ndarray):
+        """Members sorted and unique per owner, silent moves followed to a fixpoint."""
+        while True:
+            key = np.unique(owner * n + member)
+            owner, member = key // n, key % n
+            lo = np.searchsorted(silent_src, member, side="left")
+            hi = np.searchsorted(silent_src, member, side="right")
+            count = hi - lo
+            if not count.any():
+                return owner, member
+            reach = np.repeat(np.arange(member.size), count)
+            extra = silent_dst[np.repeat(lo, count) + (np.arange(count.sum())
+                                                       - np.repeat(np.cumsum(count) - count,
+                                                                   count))]
+            grown = np.unique(np.concatenate([key, owner[reach] * n + extra]))
+            if grown.size == key.size:
+                return owner, member
+            owner, member = grown // n, grown % n
+
+    def signature(owner: np.ndarray, member: np.ndarray, groups: int):
+        h = np.zeros((2, groups), dtype=np.uint64)
+        np.add.at(h[0], owner, weight[0, member])
+        np.add.at(h[1], owner, weight[1, member])
+        size = np.bincount(owner, minlength=groups)
+        return h[0], h[1], size
+
+    start_owner, start_member = close(np.zeros(len(list(init_states)), np.int64),
+                                      np.asarray(list(init_states), np.int64))
+    if not start_member.size:
+        return Automaton.empty(names, flags)
+    marked = np.asarray(marked, bool)
+    h0, h1, size = signature(start_owner, start_member, 1)
+    # the subsets found, sorted by the first sum: the second sum, size and number beside it
+    known_h0, known_h1, known_size = h0.copy(), h1.copy(), size.copy()
+    known_id = np.zeros(1, np.int64)
+    subset_marked = [np.array([marked[start_member].any()])]
+    frontier_ids = np.zeros(1, np.int64)
+    frontier_owner, frontier_member = start_owner, start_member
+    src: list[np.ndarray] = []
+    ev: list[np.ndarray] = []
+    dst: list[np.ndarray] = []
+    total = 1
+    while frontier_ids.size:
+        # every (subset, event) with its successors
+        successor = table[frontier_member]                       # members × events
+        row, col = np.nonzero(successor >= 0)
+        group = frontier_owner[row] * k + col
+        owner, member = close(group, successor[row, col].astype(np.int64))
+        groups, owner = np.unique(owner, return_inverse=True)
+        h0, h1, size = signature(owner, member, groups.size)
+        at = np.minimum(np.searchsorted(known_h0, h0), known_h0.size - 1)
+        old = (known_h0[at] == h0) & (known_h1[at] == h1) & (known_size[at] == size)
+        new_ids = np.where(old, known_id[at], -1)
+        # the new ones, told apart among themselves, numbered in order of first appearance
+        unseen = np.flatnonzero(~old)
+        order = unseen[np.lexsort((size[unseen], h1[unseen], h0[unseen]))]
+        starts_run = np.r_[True, (h0[order][1:] != h0[order][:-1])
+                           | (h1[order][1:] != h1[order][:-1])
+                           | (size[order][1:] != size[order][:-1])] if order.size else \
+            np.zeros(0, bool)
+        run = np.cumsum(starts_run) - 1
+        first = np.full(int(starts_run.sum()), np.iinfo(np.int64).max)
+        np.minimum.at(first, run, order)
+        rank = np.argsort(first, kind="stable")
+        number = np.empty(first.size, np.int64)
+        number[rank] = total + np.arange(first.size)
+        new_ids[order] = number[run]
+        fresh = first[rank]                            # one group per new subset, in order
+        total += first.size
+        if fresh.size:
+            place = np.argsort(h0[fresh], kind="stable")
+            add = fresh[place]
+            where = np.searchsorted(known_h0, h0[add])
+            known_h0 = np.insert(known_h0, where, h0[add])
+            known_h1 = np.insert(known_h1, where, h1[add])
+            known_size = np.insert(known_size, where, size[add])
+            known_id = np.insert(known_id, where, new_ids[add])
+        any_marked = np.zeros(groups.size, bool)
+        np.logical_or.at(any_marked, owner, marked[member])
+        subset_marked.append(any_marked[fresh])
+        budget.check(total, sum(x.size for x in src) + member.size)
+        src.append(frontier_ids[groups // k])
+        ev.append(groups % k)
+        dst.append(new_ids)
+        frontier_ids = new_ids[fresh]
+        remap = np.full(groups.size, -1, np.int64)
+        remap[fresh] = np.arange(fresh.size)
+        keep = remap[owner] >= 0
+        frontier_owner, frontier_member = remap[owner[keep]], member[keep]
+    is_marked = np.concatenate(subset_marked)
+    return Automaton(total, names, flags, np.concatenate(src), np.concatenate(ev),
+                     np.concatenate(dst), is_marked, 0, name=name)

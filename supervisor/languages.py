@@ -8,7 +8,7 @@ import numpy as np
 from supervisor.automaton import Automaton
 from supervisor.budget import StateBudget
 from supervisor.composition import compose
-from supervisor.determinization import subsets, tables
+from supervisor.determinization import table_subsets
 from supervisor.errors import ModelError
 from supervisor.reachability import accessible, trim
 
@@ -128,26 +128,6 @@ def _alphabet(*automata: Automaton) -> tuple[tuple[str, ...], np.ndarray]:
     return tuple(names), np.array(list(names.values()), dtype=bool)
 
 
-def _side_by_side(automata, names):
-    """The automata's transitions as one state space (the second's states after the
-    first's): ``(offsets, moves, silent, marked)`` for :func:`subsets`."""
-    index = {e: k for k, e in enumerate(names)}
-    offsets, src, event, dst, marked = [], [], [], [], []
-    total = 0
-    for automaton in automata:
-        offsets.append(total)
-        remap = np.array([index[e] for e in automaton.events], dtype=np.int64)
-        src.append(automaton.src + total)
-        event.append(remap[automaton.event] if automaton.n_transitions else
-                     np.zeros(0, np.int64))
-        dst.append(automaton.dst + total)
-        marked.append(automaton.marked)
-        total += automaton.n_states
-    moves, silent = tables(total, np.concatenate(src), np.concatenate(event),
-                           np.concatenate(dst))
-    return offsets, moves, silent, np.concatenate(marked)
-
-
 def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automaton:
     """The deterministic automaton of Lm(a) ∪ Lm(b) and L(a) ∪ L(b) over the union of the
     alphabets (libFAUDES's ``LanguageUnion``).
@@ -241,13 +221,17 @@ def concatenation(a: Automaton, b: Automaton, max_states: int | None = None) -> 
     names, flags = _alphabet(a, b)
     if not (a.n_states and b.n_states):
         return Automaton.empty(names, flags)
-    (_, start_b), moves, silent, marked = _side_by_side([a, b], names)
-    for state in np.flatnonzero(a.marked).tolist():
-        silent.setdefault(state, []).append(start_b + b.init)
-    marked = marked.copy()
-    marked[:a.n_states] = False
+    table = np.vstack([_table_over(a, names), _shifted(_table_over(b, names), a.n_states)])
+    marked_a = np.flatnonzero(a.marked)
+    marked = np.concatenate([np.zeros(a.n_states, bool), b.marked])
     with StateBudget("concatenation", max_states) as budget:
-        return subsets([a.init], moves, silent, marked, names, flags, budget)
+        return table_subsets(table, [a.init], marked_a, np.full(marked_a.size,
+                                                                a.n_states + b.init),
+                             marked, names, flags, budget)
+
+
+def _shifted(table: np.ndarray, offset: int) -> np.ndarray:
+    return np.where(table >= 0, table + offset, -1)
 
 
 def kleene_star(automaton: Automaton, max_states: int | None = None) -> Automaton:
@@ -267,11 +251,10 @@ def kleene_star(automaton: Automaton, max_states: int | None = None) -> Automato
     if not automaton.n_states:
         return Automaton(1, names, flags, np.zeros(0, np.int64), np.zeros(0, np.int64),
                          np.zeros(0, np.int64), np.array([True]), 0)
-    _, moves, silent, marked = _side_by_side([automaton], names)
     new = automaton.n_states
-    silent.setdefault(new, []).append(automaton.init)
-    for state in np.flatnonzero(automaton.marked).tolist():
-        silent.setdefault(state, []).append(new)
+    table = np.vstack([_table_over(automaton, names), np.full((1, len(names)), -1)])
+    marked_states = np.flatnonzero(automaton.marked)
     with StateBudget("kleene_star", max_states) as budget:
-        return subsets([new], moves, silent, np.concatenate([marked, [True]]), names, flags,
-                       budget)
+        return table_subsets(table, [new], np.r_[new, marked_states],
+                             np.r_[automaton.init, np.full(marked_states.size, new)],
+                             np.concatenate([automaton.marked, [True]]), names, flags, budget)

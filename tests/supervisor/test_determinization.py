@@ -75,3 +75,35 @@ def test_the_construction_stops_at_its_limit():
     assert determinize(nfa, 0, [n]).n_states == 2 ** n
     with pytest.raises(StateLimitError):
         determinize(nfa, 0, [n], max_states=100)
+
+
+@settings(max_examples=150, deadline=None)
+@given(automata(max_states=6), automata(max_states=6))
+def test_the_array_construction_finds_the_same_subsets_as_the_set_one(a, b):
+    """``table_subsets`` (arrays, a level at a time) against ``subsets`` (one Python set per
+    subset): the same number of states and transitions on concatenations and stars."""
+    from supervisor.budget import StateBudget
+    from supervisor.determinization import subsets, table_subsets, tables
+    from supervisor.languages import _alphabet, _shifted, _table_over
+
+    if not (a.n_states and b.n_states):
+        return
+    try:
+        names, flags = _alphabet(a, b)
+    except ModelError:
+        return
+    table = np.vstack([_table_over(a, names), _shifted(_table_over(b, names), a.n_states)])
+    silent_src = np.flatnonzero(a.marked)
+    silent_dst = np.full(silent_src.size, a.n_states + b.init)
+    marked = np.concatenate([np.zeros(a.n_states, bool), b.marked])
+    row, col = np.nonzero(table >= 0)
+    moves, _ = tables(table.shape[0], row, col, table[row, col])
+    silent = {}
+    for s, d in zip(silent_src.tolist(), silent_dst.tolist()):
+        silent.setdefault(s, []).append(d)
+    with StateBudget("test", None) as budget:
+        fast = table_subsets(table, [a.init], silent_src, silent_dst, marked, names, flags,
+                             budget)
+        slow = subsets([a.init], moves, silent, marked, names, flags, budget)
+    assert (fast.n_states, fast.n_transitions) == (slow.n_states, slow.n_transitions)
+    assert language_equal(fast, slow)
