@@ -316,6 +316,56 @@ DIRECTORY_CASES = [
 ]
 
 
+CONFIG = """INS.POS.LENGTH1 8.0;
+INS.POS14.RFOCAL 43.7478;
+INS.POS14.THFOCAL 180.0;
+INS.POS15.RFOCAL 50.5147;
+INS.POS15.THFOCAL 210.0;
+"""
+TARGETS = "14 45.0 185.0 R 1\n15 52.0 205.0 L 2\n"
+
+
+def _plan(config: str, targets: str, *extra: str) -> Callable[[Path], Outcome]:
+    def run(scratch: Path) -> Outcome:
+        (scratch / "plane.cfg").write_text(config)
+        (scratch / "list.txt").write_text(targets)
+        return cli(["plan", "plane.cfg", "list.txt", "--out", "out", *extra], scratch)
+    return run
+
+
+def _layout(text: str, name: str = "wok.csv") -> Callable[[Path], Outcome]:
+    def run(scratch: Path) -> Outcome:
+        (scratch / name).write_text(text)
+        return cli(["hybrid", *STUDY, "--layout", name, "--out", "run"], scratch)
+    return run
+
+
+INSTRUMENT_CASES = [
+    Case("instrument file", "a configuration value that is not a number",
+         "plane.cfg:2: INS.POS14.RFOCAL: 'far' is not a number",
+         _plan(CONFIG.replace("43.7478", "far"), TARGETS)),
+    Case("instrument file", "a configuration key given twice",
+         "plane.cfg:6: INS.POS.LENGTH1 is given again (first on line 1)",
+         _plan(CONFIG + "INS.POS.LENGTH1 9.0;\n", TARGETS)),
+    Case("instrument file", "an unknown positioner parameter",
+         "plane.cfg:6: unknown positioner parameter INS.POS14.COLOUR",
+         _plan(CONFIG + "INS.POS14.COLOUR 3;\n", TARGETS)),
+    Case("instrument file", "a positioner without THFOCAL",
+         "plane.cfg:6: positioner 16 has no INS.POS16.THFOCAL",
+         _plan(CONFIG + "INS.POS16.RFOCAL 25.0;\n", TARGETS)),
+    Case("instrument file", "a target for an unknown positioner",
+         "list.txt:2: no positioner has id 99", _plan(CONFIG, "14 45.0 185.0 R 1\n99 1 2 L 1\n")),
+    Case("instrument file", "a parity that is neither R nor L",
+         "list.txt:1: parity 'X' is not R or L", _plan(CONFIG, "14 45.0 185.0 X 1\n")),
+    Case("instrument file", "a target for a locked positioner", "positioner 15 is locked",
+         _plan(CONFIG + 'INS.POS15.LOCK "T";\n', TARGETS)),
+    Case("instrument file", "a wok layout with a bad coordinate", "wok.csv:3: bad coordinates",
+         _layout("positioner_id,x_wok,y_wok\n1,0,0\n2,abc,0\n")),
+    Case("instrument file", "a wok layout without coordinates", "wok.csv: missing columns",
+         _layout("id,u,v\n1,0,0\n")),
+]
+
+
 def _api(name: str, call: Callable[[], object], error: str, expect: str) -> Case:
     return Case("API", name, expect, lambda scratch: api(call), status=error)
 
@@ -381,7 +431,8 @@ def _api_cases() -> list[Case]:
     ]
 
 
-CASES: list[Case] = [*GEN_CASES, *OPTION_CASES, *DIRECTORY_CASES, *_api_cases()]
+CASES: list[Case] = [*GEN_CASES, *OPTION_CASES, *DIRECTORY_CASES, *INSTRUMENT_CASES,
+                     *_api_cases()]
 
 
 def run_case(case: Case, scratch: Path) -> Outcome:
