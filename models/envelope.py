@@ -20,14 +20,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-import shapely
 
 from models.segments import closest_points
 
 __all__ = ["AvoidanceZones", "Zone", "moons_zones"]
-
-_QUAD_SEGS = 16  # arcs of a grown zone's polygon (as for the capsule polygons)
-
 
 @dataclass(frozen=True)
 class Zone:
@@ -151,26 +147,6 @@ class AvoidanceZones:
                 np.take_along_axis(pa, pick, axis=-2)[..., 0, :],
                 np.take_along_axis(pb, pick, axis=-2)[..., 0, :],
                 np.take_along_axis(inside, best, axis=-1)[..., 0])
-
-    def polygons(self, arms: np.ndarray, margin_mm: float = 0.0) -> dict[str, np.ndarray]:
-        """Shapely polygons of every zone grown by its radius plus ``margin_mm``: a dict from
-        zone name to an object array of the arms' leading shape."""
-        out = {}
-        every = self.world_vertices(arms)
-        for k, zone in enumerate(self.zones):
-            corners = every[..., k, :len(zone.vertices), :]
-            flat = corners.reshape(-1, len(zone.vertices), 2)
-            if zone.solid:
-                shapes = shapely.polygons(flat)
-            elif len(zone.vertices) == 2:
-                shapes = shapely.linestrings(flat)
-            else:
-                shapes = shapely.points(flat[:, 0])
-            grow = zone.radius_mm + margin_mm
-            if grow > 0:
-                shapes = shapely.buffer(shapes, grow, quad_segs=_QUAD_SEGS)
-            out[zone.name] = shapes.reshape(corners.shape[:-2])
-        return out
 
 
 def _polygon_gap(p: np.ndarray, p_solid, q: np.ndarray, q_solid):

@@ -355,13 +355,24 @@ class Automaton:
             yield (self._label(self._state_labels, s), self._events[e],
                    self._label(self._state_labels, d))
 
-    def table(self) -> np.ndarray:
-        """Dense ``(n_states, n_events)`` int32 table of destinations, -1 where undefined."""
+    def table(self, events: Sequence[str] | None = None) -> np.ndarray:
+        """Dense ``(n_states, n_events)`` int32 table of destinations, -1 where undefined.
+
+        With ``events``, the columns are those events in that order (an event outside the
+        alphabet is a column of -1): the table over another automaton's alphabet.
+        """
         if self._table is None:
             table = np.full((self._n_states, len(self._events)), -1, dtype=np.int32)
             table[self._src, self._event] = self._dst
             self._table = _readonly(table)
-        return self._table
+        if events is None:
+            return self._table
+        out = np.full((self._n_states, len(events)), -1, dtype=np.int32)
+        own = {e: k for k, e in enumerate(self._events)}
+        for k, e in enumerate(events):
+            if e in own:
+                out[:, k] = self._table[:, own[e]]
+        return out
 
     # -- derived automata ----------------------------------------------------------------
 

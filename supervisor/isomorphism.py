@@ -43,8 +43,7 @@ def isomorphism_map(a: Automaton, b: Automaton) -> np.ndarray | None:
         return None
     if a.n_states == 0:
         return np.zeros(0, dtype=np.int64)
-    order = [b.events.index(e) for e in a.events]
-    table_a, table_b = a.table(), b.table()[:, order]
+    table_a, table_b = a.table(), b.table(a.events)
     forward = np.full(a.n_states, -1, dtype=np.int64)
     backward = np.full(b.n_states, -1, dtype=np.int64)
     forward[a.init], backward[b.init] = b.init, a.init

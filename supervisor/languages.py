@@ -19,12 +19,9 @@ __all__ = ["complement", "concatenation", "kleene_star", "language_equal", "lang
 def _completed(automaton: Automaton, events: tuple[str, ...], flags: np.ndarray) -> Automaton:
     """``automaton`` over ``events`` with a non-marked sink catching every undefined move."""
     n = automaton.n_states
-    own = {e: i for i, e in enumerate(automaton.events)}
     table = np.full((n + 1, len(events)), n, dtype=np.int32)
-    for j, e in enumerate(events):
-        if e in own and n:
-            column = automaton.table()[:, own[e]]
-            table[:n, j] = np.where(column >= 0, column, n)
+    own = automaton.table(events)
+    table[:n] = np.where(own >= 0, own, n)
     src = np.repeat(np.arange(n + 1, dtype=np.int32), len(events))
     event = np.tile(np.arange(len(events), dtype=np.int32), n + 1)
     marked = np.concatenate([automaton.marked, [False]])
@@ -186,14 +183,8 @@ def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automato
 
 
 def _table_over(automaton: Automaton, names: tuple[str, ...]) -> np.ndarray:
-    """The transition table with its columns in the order of ``names`` (-1: undefined)."""
-    table = np.full((automaton.n_states, len(names)), -1, dtype=np.int64)
-    if automaton.n_states:
-        own = automaton.table()
-        for k, e in enumerate(names):
-            if e in automaton.events:
-                table[:, k] = own[:, automaton.events.index(e)]
-    return table
+    """``automaton.table(names)`` in int64: pair codes and shifted states overflow int32."""
+    return automaton.table(names).astype(np.int64)
 
 
 def _pair_marked(codes: np.ndarray, width: int, marked_a, marked_b) -> np.ndarray:
