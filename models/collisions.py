@@ -26,21 +26,15 @@ _CHUNK = 1 << 16
 """Candidate capsule pairs measured at once (bounds the memory of a mask)."""
 
 
-def _groups(capsules):
+def _groups(capsules, arms_per_sample: int):
     """The capsules of each (region, arm) as a group: its order (capsules sorted by group),
     CSR offsets, and a bounding capsule — the group's middle capsule with a radius grown by
     how far any capsule of the group strays from it (the larger end-point distance bounds
-    the Hausdorff distance between two segments)."""
+    the Hausdorff distance between two segments). Capsules come a sample at a time, one per
+    arm, so a capsule's arm is its position modulo ``arms_per_sample``."""
     segments, radius, labels = capsules
-    arms = np.zeros(labels.size, dtype=np.int64)
-    first = np.r_[True, labels[1:] != labels[:-1]]
-    runs = np.flatnonzero(first)
-    per_sample = np.diff(np.r_[runs, labels.size])
-    # capsules of one sample are consecutive, one per arm: the arm is the position in the run
-    # of equal labels modulo the arms per sample (every region has whole samples)
-    width = int(np.gcd.reduce(per_sample)) if per_sample.size else 1
-    arms = (np.arange(labels.size) - np.repeat(runs, per_sample)) % width
-    key = labels * width + arms
+    arms = np.arange(labels.size) % arms_per_sample
+    key = labels * arms_per_sample + arms
     order = np.argsort(key, kind="stable")
     key_sorted = key[order]
     starts = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
@@ -54,6 +48,13 @@ def _groups(capsules):
     return order, offsets, segments[middle], radius[middle], grown, labels[middle]
 
 
+def _closer(seg_a, reach_a, seg_b, reach_b, a, b):
+    """Which capsule pairs ``(a[k], b[k])`` are closer than their radii add up to, and the
+    distances of their centre lines."""
+    gap = segment_distance(seg_a[a, 0], seg_a[a, 1], seg_b[b, 0], seg_b[b, 1])
+    return gap < reach_a[a] + reach_b[b], gap
+
+
 def _near_pairs(seg_a, reach_a, seg_b, reach_b):
     """Index pairs of capsules closer than ``reach_a + reach_b`` (STRtree on B's lines, the
     exact segment distance), with that distance."""
@@ -64,8 +65,7 @@ def _near_pairs(seg_a, reach_a, seg_b, reach_b):
     out_a, out_b, out_gap = [], [], []
     for start in range(0, found_a.size, _CHUNK):
         a, b = found_a[start:start + _CHUNK], found_b[start:start + _CHUNK]
-        gap = segment_distance(seg_a[a, 0], seg_a[a, 1], seg_b[b, 0], seg_b[b, 1])
-        near = gap < reach_a[a] + reach_b[b]
+        near, gap = _closer(seg_a, reach_a, seg_b, reach_b, a, b)
         out_a.append(a[near])
         out_b.append(b[near])
         out_gap.append(gap[near])
@@ -74,7 +74,7 @@ def _near_pairs(seg_a, reach_a, seg_b, reach_b):
     return np.concatenate(out_a), np.concatenate(out_b), np.concatenate(out_gap)
 
 
-def _region_hits(capsules_a, capsules_b) -> np.ndarray:
+def _region_hits(capsules_a, capsules_b, arms_per_sample: int) -> np.ndarray:
     """Boolean matrix: region r of A meets region s of B (some capsule of r is closer to some
     capsule of s than their radii add up to).
 
@@ -89,16 +89,17 @@ def _region_hits(capsules_a, capsules_b) -> np.ndarray:
     hits = np.zeros((n_a, n_b), dtype=bool)
     if not (seg_a.size and seg_b.size):
         return hits
-    order_a, offsets_a, mid_a, mid_rad_a, grown_a, region_a = _groups(capsules_a)
-    order_b, offsets_b, mid_b, mid_rad_b, grown_b, region_b = _groups(capsules_b)
+    order_a, offsets_a, mid_a, mid_rad_a, grown_a, region_a = _groups(capsules_a,
+                                                                       arms_per_sample)
+    order_b, offsets_b, mid_b, mid_rad_b, grown_b, region_b = _groups(capsules_b,
+                                                                       arms_per_sample)
     ga, gb, gap = _near_pairs(mid_a, grown_a, mid_b, grown_b)
     sure = gap < mid_rad_a[ga] + mid_rad_b[gb]
     hits[region_a[ga[sure]], region_b[gb[sure]]] = True
     ga, gb = ga[~sure], gb[~sure]
     undecided = ~hits[region_a[ga], region_b[gb]]
     for a, b in _expand(ga[undecided], gb[undecided], order_a, offsets_a, order_b, offsets_b):
-        gap = segment_distance(seg_a[a, 0], seg_a[a, 1], seg_b[b, 0], seg_b[b, 1])
-        near = gap < rad_a[a] + rad_b[b]
+        near, _ = _closer(seg_a, rad_a, seg_b, rad_b, a, b)
         hits[label_a[a[near]], label_b[b[near]]] = True
     return hits
 
@@ -127,7 +128,8 @@ def _expand(ga, gb, order_a, offsets_a, order_b, offsets_b):
 def collision_mask(automaton_i: PositionerAutomaton, automaton_j: PositionerAutomaton
                    ) -> np.ndarray:
     """``(n_i, n_j)`` boolean matrix: state s of i and state t of j collide."""
-    hits = _region_hits(automaton_i.region_capsules, automaton_j.region_capsules)
+    hits = _region_hits(automaton_i.region_capsules, automaton_j.region_capsules,
+                        len(automaton_i.spec.colliding_arms))
     return hits[np.ix_(automaton_i.state_region, automaton_j.state_region)]
 
 
@@ -171,7 +173,7 @@ def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
     static_capsules = (np.ascontiguousarray(segments[:, arms].reshape(-1, 2, 2)),
                        np.tile(radius[arms], static.size), np.zeros(static.size * len(arms),
                                                                     np.int64))
-    hits = _region_hits(automaton_i.region_capsules, static_capsules)
+    hits = _region_hits(automaton_i.region_capsules, static_capsules, len(arms))
     blocked = np.zeros(automaton_i.n_regions, dtype=bool)
     blocked[:hits.shape[0]] = hits.any(axis=1)
     return blocked[automaton_i.state_region]

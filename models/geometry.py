@@ -460,8 +460,7 @@ def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndar
         if not gradient:
             return gap
         beta = np.ones(gap.shape, dtype=np.int64)
-        return (gap, *_gradients(arms_a, arms_b, pa, pb, np.where(touching, 0.0, 1.0),
-                                 beta, beta))
+        return (gap, *_gradients(arms_a, arms_b, pa, pb, ~touching, beta, beta))
     radius = np.array([spec.w1_mm, spec.w2_mm]) / 2
     arms = spec.colliding_arms
     combos = [(i, j) for i in arms for j in arms]
@@ -479,11 +478,10 @@ def segments_clearance(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndar
     pick = best[..., None]
     pa = np.take_along_axis(point_a, pick, axis=-2)[..., 0, :]
     pb = np.take_along_axis(point_b, pick, axis=-2)[..., 0, :]
-    d = np.take_along_axis(distance, best, axis=-1)[..., 0]
     arm_of_a = np.array([i for i, _ in combos])[best[..., 0]]
     arm_of_b = np.array([j for _, j in combos])[best[..., 0]]
-    return (gap, *_gradients(arms_a, arms_b, pa, pb, (d > 1e-12).astype(float), arm_of_a,
-                             arm_of_b))
+    return (gap, *_gradients(arms_a, arms_b, pa, pb, np.ones(gap.shape, dtype=bool),
+                             arm_of_a, arm_of_b))
 
 
 def segments_clear(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndarray,
@@ -506,12 +504,13 @@ def segments_clear(spec: PositionerSpec, arms_a: np.ndarray, arms_b: np.ndarray,
 
 def _gradients(arms_a, arms_b, pa, pb, defined, arm_of_a, arm_of_b):
     """Gradients (mm per degree) of the distance between closest points ``pa`` (on arm
-    ``arm_of_a`` of A) and ``pb`` with respect to both poses, zero where not ``defined``."""
+    ``arm_of_a`` of A) and ``pb`` with respect to both poses; zero where not ``defined``
+    (overlapping zones) and where the points coincide (touching arms)."""
     between = pa - pb
     d = np.hypot(between[..., 0], between[..., 1])
     with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where((defined > 0)[..., None] & (d[..., None] > 1e-12),
-                        between / d[..., None], 0.0)
+        unit = np.where(defined[..., None] & (d[..., None] > 1e-12), between / d[..., None],
+                        0.0)
     rad = np.pi / 180.0
     center_a, elbow_a = arms_a[..., 0, 0, :], arms_a[..., 1, 0, :]
     center_b, elbow_b = arms_b[..., 0, 0, :], arms_b[..., 1, 0, :]

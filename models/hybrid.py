@@ -42,7 +42,7 @@ from models.geometry import (
     segments_clearance,
 )
 from models.placement import place_given_up
-from models.sweep import SWEEP_TOLERANCE_MM, swept_clearance
+from models.sweep import comes_below, swept_clearance
 
 __all__ = ["APPROACHES", "DIRECTIONS", "HybridResult", "simulate"]
 
@@ -561,14 +561,12 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
                 d_low = d_new.copy()
                 near = np.flatnonzero(np.minimum(d, d_new) < d_c + reach_mm)
                 if near.size:   # the smallest clearance between the frames, not only at them
-                    a, b = i_of[near], j_of[near]
-                    d_low[near] = swept_clearance(spec, centers[a], q[a], proposal[a],
-                                                  centers[b], q[b], proposal[b], d_c,
-                                                  ends=(d[near], d_new[near]))
+                    d_low[near] = _over_step(spec, centers, q, proposal, i_of[near],
+                                             j_of[near], d_c, d[near], d_new[near])
             else:  # exact where the brake checked, a lower bound elsewhere
                 known = np.where(checked, d_new, d - reach_mm)
                 d_low = np.where(checked, d_low, d - reach_mm)
-            hit = (d_new < d_c) | (d_low < d_c - SWEEP_TOLERANCE_MM)
+            hit = comes_below(d_new, d_low, d_c)
             onset = hit & ~colliding
             for p in np.flatnonzero(onset).tolist():
                 collision_pairs.append((t, int(i_of[p]), int(j_of[p])))
@@ -607,6 +605,13 @@ def _repulsion(i_of, j_of, d, grad_i, grad_j, d_c, avoidance_mm, gain, assigned,
     return u
 
 
+def _over_step(spec, centers, q, proposal, a, b, d_c, start, end):
+    """The clearance of pairs ``(a, b)`` over the step ``q → proposal``
+    (:func:`models.sweep.swept_clearance`), given its values at both ends."""
+    return swept_clearance(spec, centers[a], q[a], proposal[a], centers[b], q[b], proposal[b],
+                           d_c, ends=(start, end))
+
+
 def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
     """Undo moves that would collide at any time of the step: the lower-ranked positioner of a
     violating pair goes back to its pose of the step before, then both if needed, until no
@@ -631,15 +636,14 @@ def _brake(spec, centers, q, proposal, i_of, j_of, d_c, rank, before, reach_mm):
     now = segments_clearance(spec, segments[ci], segments[cj])
 
     def over_step(pick):
-        a, b = ci[pick], cj[pick]
-        return swept_clearance(spec, centers[a], q[a], proposal[a], centers[b], q[b],
-                               proposal[b], d_c, ends=(start[pick], now[pick]))
+        return _over_step(spec, centers, q, proposal, ci[pick], cj[pick], d_c, start[pick],
+                          now[pick])
 
     low = over_step(np.arange(candidates.size))
     held = np.zeros(centers.shape[0], dtype=bool)   # positioners already sent back
     for _ in range(8):
         after[candidates], lowest[candidates] = now, low
-        bad = ((now < d_c) | (low < d_c - SWEEP_TOLERANCE_MM)) & ((start >= d_c) | (now < start))
+        bad = comes_below(now, low, d_c) & ((start >= d_c) | (now < start))
         if not bad.any():
             return proposal, after, lowest, checked
         bi, bj = ci[bad], cj[bad]

@@ -20,7 +20,8 @@ import numpy as np
 
 from models.geometry import PositionerSpec, clearance
 
-__all__ = ["MAX_DEPTH", "SWEEP_TOLERANCE_MM", "step_displacement_mm", "swept_clearance"]
+__all__ = ["MAX_DEPTH", "SWEEP_TOLERANCE_MM", "comes_below", "step_displacement_mm",
+           "swept_clearance"]
 
 SWEEP_TOLERANCE_MM = 1e-3
 """How far below the threshold the certified bound may stay (1 µm of a 1 mm margin): a pair
@@ -31,6 +32,14 @@ MAX_DEPTH = 16
 below the threshold."""
 FIRST_SPLITS = 64
 """The finest first split of a step, before halving."""
+
+
+def comes_below(end_mm, swept_mm, threshold_mm: float) -> np.ndarray:
+    """Whether a pair comes below ``threshold_mm`` during a step: its exact clearance at the
+    step's end, or the certified bound over the step (:func:`swept_clearance`) more than
+    :data:`SWEEP_TOLERANCE_MM` below."""
+    return (np.asarray(end_mm) < threshold_mm) | (np.asarray(swept_mm)
+                                                  < threshold_mm - SWEEP_TOLERANCE_MM)
 
 
 def step_displacement_mm(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
