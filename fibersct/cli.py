@@ -260,8 +260,8 @@ def _assign(args: argparse.Namespace) -> int:
     from assignment import assign, assignment_metrics
     from assignment.metrics import final_pose_collisions
     from fibersct.plots import plot_assignments
-    from models import FocalPlane, Targets, hex_focal_plane, random_targets
-    from models.instrument import read_layout, read_target_list
+    from models import FocalPlane, hex_focal_plane, random_targets
+    from models.instrument import read_field, read_layout
 
     try:
         if args.layout:
@@ -269,10 +269,8 @@ def _assign(args: argparse.Namespace) -> int:
         else:
             plane = FocalPlane.from_csv(args.plane) if args.plane else hex_focal_plane(
                 args.positioners)
-        if args.targets and Path(args.targets).suffix.lower() != ".csv":
-            field = read_target_list(args.targets, plane).targets   # an instrument list
-        elif args.targets:
-            field = Targets.from_csv(args.targets)
+        if args.targets:
+            field = read_field(args.targets, plane)
         else:
             field = random_targets(plane, max(1, round(args.targets_per_positioner
                                                       * plane.n_positioners)), seed=args.seed)

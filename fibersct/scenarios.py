@@ -15,7 +15,6 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from functools import lru_cache
-from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -26,7 +25,7 @@ from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, check_positioners, hex_focal_plane
 from models.geometry import PRESETS, preset
 from models.hybrid import DIRECTIONS, simulate
-from models.instrument import read_layout, read_target_list
+from models.instrument import read_field, read_layout
 from models.targets import MAX_TARGETS, Targets, clustered_targets, random_targets
 
 FINAL_COLLISIONS = ("keep", "resolve")
@@ -73,12 +72,8 @@ def _plane(population: int, spec: str = "PAPER", layout: str | None = None) -> F
     return hex_focal_plane(population, preset(spec))
 
 
-@lru_cache(maxsize=4)
-def _field_file(path: str, plane: FocalPlane) -> Targets:
-    """A field from a CSV (``x_mm, y_mm[, priority]``) or an instrument target list."""
-    if Path(path).suffix.lower() == ".csv":
-        return Targets.from_csv(path)
-    return read_target_list(path, plane).targets
+_field_file = lru_cache(maxsize=4)(read_field)
+"""A study's targets file, read once per process."""
 
 
 def scenario_field(study, population: int, scenario: int) -> tuple[FocalPlane, Targets]:

@@ -36,8 +36,8 @@ from models.geometry import MOONS, SDSS_V, PositionerSpec
 from models.targets import Targets
 
 __all__ = ["CENTRE_MATCH_MM", "Configuration", "TargetList", "read_configuration",
-           "read_layout", "read_target_list", "read_wok_layout", "write_configuration",
-           "write_target_list", "write_wok_layout"]
+           "read_field", "read_layout", "read_target_list", "read_wok_layout",
+           "write_configuration", "write_target_list", "write_wok_layout"]
 
 CENTRE_MATCH_MM = 0.01
 """A target list that names positioners by their centres matches a centre within this."""
@@ -117,14 +117,7 @@ def _read_pairs(path: Path) -> dict[str, _Entry]:
 
 
 def _number(path: Path, key: str, entry: _Entry) -> float:
-    try:
-        value = float(entry.value)
-    except ValueError:
-        raise ValueError(f"{path}:{entry.line}: {key}: {entry.value!r} is not a number") \
-            from None
-    if not math.isfinite(value):
-        raise ValueError(f"{path}:{entry.line}: {key}: {entry.value!r} is not finite")
-    return value
+    return _word_number(path, entry.line, entry.value, f"{key}:")
 
 
 def _flag(path: Path, key: str, entry: _Entry) -> bool:
@@ -395,6 +388,7 @@ def _flag_parity(path: Path, line: int, flags: list[str]) -> str:
 
 
 def _word_number(path: Path, line: int, word: str, name: str) -> float:
+    """``word`` as a finite number, or ``ValueError`` naming the file, line and ``name``."""
     try:
         value = float(word)
     except ValueError:
@@ -492,6 +486,15 @@ def write_wok_layout(path: str | Path, focal_plane: FocalPlane) -> Path:
         for ident, (x, y) in zip(focal_plane.ids.tolist(), focal_plane.centers.tolist())]
     path.write_text("\n".join(rows) + "\n", encoding="utf-8")
     return path
+
+
+def read_field(path: str | Path, focal_plane: FocalPlane) -> Targets:
+    """A target field from a CSV file (``x_mm, y_mm[, priority]``, by its ``.csv`` suffix) or
+    an instrument target list (its positions and priorities; its positioners and parities
+    are not used)."""
+    if Path(path).suffix.lower() == ".csv":
+        return Targets.from_csv(path)
+    return read_target_list(path, focal_plane).targets
 
 
 def read_layout(path: str | Path, spec: PositionerSpec | None = None) -> FocalPlane:
