@@ -58,9 +58,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from assignment import resolve_final_collisions  # noqa: E402
 from assignment.metrics import final_pose_collisions  # noqa: E402
 from assignment.scenarios import fibre_separated  # noqa: E402
+from benchmarks.zone_polygons import polygon_collisions  # noqa: E402
 from models import MOONS, FocalPlane, hex_focal_plane  # noqa: E402
 from models.envelope import moons_zones  # noqa: E402
-from models.geometry import forward_kinematics  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 
 ENVELOPES = {
@@ -73,7 +73,6 @@ ENVELOPES = {
                             name="MOONS capsules 8/4"),
 }
 SEPARATIONS_MM = (4.0, 5.59)  # the configuration's MINDIST; the published cases' closest pair
-_QUAD_SEGS = 32               # independent polygons: 0.0012 mm inside a 4 mm disc
 
 
 def main(argv=None) -> int:
@@ -159,7 +158,7 @@ def _planning(n: int, seeds: int, t_max: float) -> list[str]:
                 if got:
                     worst = max(worst, float(np.max(result.fibre_error_mm[result.converged])))
                 own += result.collisions
-                independent += _polygon_collisions(plane, result.trajectory)
+                independent += polygon_collisions(plane, result.trajectory)
             lines.append(
                 f"| {separation:g} | {direction} | {placed} / {placeable} "
                 f"({placed / max(placeable, 1):.1%}) | {complete} / {seeds} | "
@@ -208,44 +207,6 @@ def _masks(resolutions) -> list[str]:
 
 def _spread(values) -> str:
     return f"{np.median(values):.2f} ({min(values):.2f}–{max(values):.2f})"
-
-
-def _zone_polygons(spec, centers, poses) -> dict[str, np.ndarray]:
-    """Every zone of every positioner in ``poses`` (frames × positioners × 2), placed by this
-    script's own rotation of the zone's vertices (not the kernel's frames) and grown by its
-    radius plus the safety margin."""
-    elbow, ferrule = forward_kinematics(spec, centers, poses[..., 0], poses[..., 1])
-    angle = np.arctan2(ferrule[..., 1] - elbow[..., 1], ferrule[..., 0] - elbow[..., 0])
-    cos, sin = np.cos(angle)[..., None], np.sin(angle)[..., None]
-    out = {}
-    for zone in spec.envelope.zones:
-        u, v = np.asarray(zone.vertices, float).T
-        x = elbow[..., 0, None] + u * cos - v * sin
-        y = elbow[..., 1, None] + u * sin + v * cos
-        corners = np.stack([x, y], axis=-1).reshape(-1, u.size, 2)
-        shapes = (shapely.polygons(corners) if u.size >= 3 else shapely.points(corners[:, 0]))
-        grown = shapely.buffer(shapes, zone.radius_mm + spec.safety_mm, quad_segs=_QUAD_SEGS)
-        out[zone.name] = grown.reshape(poses.shape[:-1])
-    return out
-
-
-def _polygon_collisions(plane, trajectory, chunk: int = 400) -> int:
-    """Frames and midpoints at which some meeting zones of neighbours intersect."""
-    spec, pairs = plane.spec, plane.neighbours
-    if trajectory is None or not pairs.size:
-        return 0
-    middles = (trajectory[1:] + trajectory[:-1]) / 2
-    everything = np.concatenate([trajectory, middles])
-    hits = 0
-    for start in range(0, everything.shape[0], chunk):
-        zones = _zone_polygons(spec, plane.centers, everything[start:start + chunk])
-        touching = np.zeros((zones["fibre"].shape[0], pairs.shape[0]), dtype=bool)
-        for a, b in spec.envelope.meets:
-            for x, y in ((a, b), (b, a)):
-                touching |= shapely.intersects(zones[x][:, pairs[:, 0]],
-                                               zones[y][:, pairs[:, 1]])
-        hits += int(touching.any(axis=1).sum())
-    return hits
 
 
 if __name__ == "__main__":

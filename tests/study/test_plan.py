@@ -1,15 +1,15 @@
 """``fibersct plan``: one observation from a configuration and a target list, checked against
-an independent polygon model of the MOONS avoidance zones."""
+an independent polygon model of the MOONS avoidance zones (benchmarks.zone_polygons)."""
 
 import csv
 import json
 
 import numpy as np
-import shapely
 
+from benchmarks.zone_polygons import polygon_collisions
 from fibersct.cli import main
 from fibersct.plan import plan_observation
-from models.geometry import arm_segments, from_instrument
+from models.geometry import from_instrument
 from models.instrument import read_configuration
 
 CONFIG, TARGETS = "examples/moons_7.cfg", "examples/moons_7_targets.txt"
@@ -29,52 +29,16 @@ def test_plan_writes_rows_and_a_trajectory(tmp_path, capsys):
     assert (tmp_path / "plan.csv").read_text().startswith("id,r_mm,theta_deg")
 
 
-def _zone_shapes(spec, centers, poses):
-    """Every zone of every positioner as a shapely geometry grown by its radius and the
-    safety margin (built from the arm segments with shapely's own affine maps)."""
-    segments = arm_segments(spec, centers, poses[:, 0], poses[:, 1])
-    shapes = {}
-    for zone in spec.envelope.zones:
-        local = zone.vertices
-        base = (shapely.Polygon(local) if len(local) >= 3 else shapely.Point(local[0]))
-        placed = []
-        for p in range(centers.shape[0]):
-            (ex, ey), (fx, fy) = segments[p, 1]
-            angle = np.degrees(np.arctan2(fy - ey, fx - ex))
-            moved = shapely.affinity.translate(shapely.affinity.rotate(base, angle,
-                                                                        origin=(0, 0)), ex, ey)
-            placed.append(moved.buffer(zone.radius_mm + spec.safety_mm, quad_segs=32))
-        shapes[zone.name] = placed
-    return shapes
-
-
-def _collisions(spec, plane, poses) -> list:
-    shapes = _zone_shapes(spec, plane.centers, poses)
-    hits = []
-    for i, j in plane.neighbours.tolist():
-        for a, b in spec.envelope.meets:
-            for x, y in ((a, b), (b, a)):
-                if shapes[x][i].intersects(shapes[y][j]):
-                    hits.append((i, j, x, y))
-    return hits
-
-
 def test_the_plan_is_collision_free_between_frames_by_polygons():
     plan = plan_observation(CONFIG, TARGETS)
     plane = plan.configuration.focal_plane
-    spec = plane.spec
     frames = plan.result.trajectory
     assert frames is not None and frames.shape[0] > 100
-    # frames and the midpoints between them (the polygons are 0.0012 mm inside the true
-    # discs at 32 segments a quarter: a hit would be a real overlap)
-    picked = list(range(0, frames.shape[0], 7)) + [frames.shape[0] - 1]
-    for k in picked:
-        assert not _collisions(spec, plane, frames[k]), f"frame {k}"
-        if k + 1 < frames.shape[0]:
-            middle = (frames[k] + frames[k + 1]) / 2
-            assert not _collisions(spec, plane, middle), f"between frames {k} and {k + 1}"
+    # every frame and every midpoint between frames, by zone polygons placed independently
+    # of the kernel (0.0012 mm inside the true discs: a hit would be a real overlap)
+    assert polygon_collisions(plane, frames) == 0
     # and the poses in instrument angles map back to the kinematic ones
-    assert np.allclose(from_instrument(spec, [0.0, 0.0]), plane.home_poses[0])
+    assert np.allclose(from_instrument(plane.spec, [0.0, 0.0]), plane.home_poses[0])
 
 
 def test_plan_refuses_a_target_for_a_locked_positioner(tmp_path, capsys):
