@@ -190,8 +190,8 @@ def table_subsets(table: np.ndarray, init_states, silent_src, silent_dst, marked
         size = np.bincount(owner, minlength=groups)
         return h[0], h[1], size
 
-    start_owner, start_member = close(np.zeros(len(list(init_states)), np.int64),
-                                      np.asarray(list(init_states), np.int64))
+    starts = np.asarray(list(init_states), np.int64)
+    start_owner, start_member = close(np.zeros(starts.size, np.int64), starts)
     if not start_member.size:
         return Automaton.empty(names, flags)
     marked = np.asarray(marked, bool)
