@@ -337,8 +337,10 @@ def _add_study_options(parser: argparse.ArgumentParser, command: str, defaults) 
                              "configuration defines it) or SDSS_V (default "
                              f"{defaults.spec})")
     parser.add_argument("--layout", metavar="FILE",
-                        help="positioner centres from a MOONS configuration file or a wok "
-                             "layout CSV instead of hexagonal patches (fixes the population)")
+                        help="positioner centres from a MOONS configuration file (which brings "
+                             "its own instrument: --spec does not change it) or a wok layout "
+                             "CSV of the --spec geometry, instead of hexagonal patches (fixes "
+                             "the population)")
     parser.add_argument("--targets", metavar="FILE",
                         help="the field from a file instead of random draws: a CSV (x_mm, "
                              "y_mm[, priority]) or an instrument target list; with "

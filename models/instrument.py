@@ -498,15 +498,17 @@ def read_field(path: str | Path, focal_plane: FocalPlane) -> Targets:
 
 
 def read_layout(path: str | Path, spec: PositionerSpec | None = None) -> FocalPlane:
-    """A focal plane from a configuration file (``INS.POS`` keys; its spec unless ``spec`` is
-    given) or a CSV layout (``spec`` default :data:`~models.geometry.SDSS_V`)."""
+    """A focal plane from a configuration file (``INS.POS`` keys) or a CSV layout.
+
+    A configuration file brings its own instrument: it is read on the :data:`MOONS` base
+    (beta from its datum, the file's widths, limits and zones) whatever ``spec`` says, since
+    its angles only mean something in that convention. ``spec`` is the positioner of a CSV
+    layout, which gives centres only (default :data:`~models.geometry.SDSS_V`)."""
     path = Path(path)
     try:
         head = path.read_text(encoding="utf-8", errors="replace")[:65536]
     except OSError as error:
         raise ValueError(f"{path}: cannot read: {error.strerror}") from None
     if "INS.POS" in head:
-        config = read_configuration(path) if spec is None else \
-            read_configuration(path, base=spec)
-        return config.focal_plane
+        return read_configuration(path).focal_plane
     return read_wok_layout(path, SDSS_V if spec is None else spec)

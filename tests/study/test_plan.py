@@ -99,3 +99,17 @@ def test_a_study_on_a_targets_file(tmp_path, capsys):
     assert main(["hybrid", "--targets", TARGETS, "--scenarios", "3", "--out",
                  str(tmp_path / "other")]) == 2
     assert "fixes the field; give --scenarios 1" in capsys.readouterr().err
+
+
+def test_a_configuration_layout_brings_its_own_instrument():
+    """Whatever ``--spec`` says (its default is PAPER), a configuration file's angles are read
+    in its own convention: the study's plane equals the one ``fibersct plan`` reads."""
+    from fibersct.scenarios import HybridStudy, scenario_field
+
+    own = read_configuration(CONFIG).focal_plane
+    for spec in ("PAPER", "SDSS_V", "MOONS"):
+        study = HybridStudy(populations=(7,), scenarios=1, spec=spec, layout=CONFIG)
+        plane, _ = scenario_field(study, 7, 0)
+        assert plane.spec.beta_datum_deg == own.spec.beta_datum_deg == 180.0
+        assert np.array_equal(plane.joint_limits, own.joint_limits)
+        assert np.allclose(plane.home_poses, own.home_poses)
