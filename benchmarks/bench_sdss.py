@@ -5,7 +5,7 @@ first 500 cells of the hexagonal spiral: the SDSS wok's own layout file is not i
 so this stands in for it). Targets: for each robot a random pose, alpha and beta uniform over
 their limits; robots whose pose collides with a neighbour's are drawn again until no final
 poses collide (what the kaiju comparison did). Each plane is planned by the reverse hybrid
-planner (equal priorities), ``--seeds`` fields per layout.
+planner (equal priorities), ``--seeds`` fields per layout, with each of :data:`PLANNERS`.
 
 A row gives the robots that reached their targets, the runs in which all did, CPU seconds
 (median and range), the plan's duration at the spec's 30 rpm (median and range) against the
@@ -23,6 +23,7 @@ seeds). Writes ``benchmarks/results/sdss.md``.
 from __future__ import annotations
 
 import argparse
+import itertools
 import platform
 import sys
 import time
@@ -40,6 +41,10 @@ from models.geometry import arm_polygons, collides, forward_kinematics, move_sec
 from models.hybrid import simulate  # noqa: E402
 
 LAYOUTS = {"hex 37": 37, "hex 127": 127, "hex 547": 547, "500 robots": 500}
+PLANNERS = {"fold, zone 3 mm (default)": {},
+            "line, zone 1 mm": dict(approach="line", zone_mm=1.0)}
+"""The reverse planner's settings compared: its defaults, and the straight joint line with a
+narrow priority zone (``fibersct hybrid --approach line --zone-mm 1``)."""
 MAX_DRAWS = 200   # redraws of one robot's pose before the field is given up
 
 
@@ -95,10 +100,10 @@ def main(argv=None) -> int:
     seeds = 2 if args.quick else args.seeds
     lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}, numpy "
              f"{np.__version__}; {date.today()}; SDSS_V, reverse planner, {seeds} seeds", "",
-             "| layout | reached | runs complete | CPU s median (min–max) | plan s median "
-             "(min–max) | lower bound s median | collisions (simulator) | collisions "
-             "(polygons) |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for name, n in layouts.items():
+             "| layout | planner | reached | runs complete | CPU s median (min–max) | plan s "
+             "median (min–max) | lower bound s median | collisions (simulator) | collisions "
+             "(polygons) |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for (name, n), (planner, options) in itertools.product(layouts.items(), PLANNERS.items()):
         plane = hex_focal_plane(n, SDSS_V)
         reached = complete = collisions = 0
         polygons: int | str = 0 if args.polygons and n <= 127 else "not run"
@@ -108,7 +113,7 @@ def main(argv=None) -> int:
             _, assignment = field_of(plane, poses)
             started = time.process_time()
             result = simulate(plane, assignment, direction="reverse", t_max=args.t_max,
-                              seed=seed, record=polygons != "not run")
+                              seed=seed, record=polygons != "not run", **options)
             cpu.append(time.process_time() - started)
             plan.append(result.time_s)
             bound.append(float(move_seconds(SDSS_V, plane.home_poses, poses).max()))
@@ -118,7 +123,7 @@ def main(argv=None) -> int:
             collisions += result.collisions
             if isinstance(polygons, int) and result.trajectory is not None:
                 polygons += polygon_hits(plane, result.trajectory)
-        lines.append(f"| {name} | {reached}/{n * seeds} | {complete}/{seeds} | "
+        lines.append(f"| {name} | {planner} | {reached}/{n * seeds} | {complete}/{seeds} | "
                      f"{_spread(cpu)} | {_spread(plan)} | {np.median(bound):.2f} | "
                      f"{collisions} | {polygons} |")
         print(lines[-1], flush=True)

@@ -29,7 +29,7 @@ from fibersct.scenarios import (
 )
 from models.automata import MODELS
 from models.geometry import PRESETS
-from models.hybrid import DIRECTIONS
+from models.hybrid import APPROACHES, DEFAULT_ZONE_MM, DIRECTIONS
 from supervisor import FormatError, ModelError, StateLimitError
 from supervisor.budget import (
     ENVIRONMENT_VARIABLE,
@@ -177,7 +177,8 @@ def _study_from(args: argparse.Namespace):
                            max_states=args.max_states, engine=args.engine,
                            max_nodes=args.max_nodes, **options)
     return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities,
-                       direction=args.direction, **options)
+                       direction=args.direction, approach=args.approach,
+                       zone_mm=args.zone_mm, **options)
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -425,6 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "target (the paper's scheme); reverse: plan from the targets to "
                              "home and play it backwards (default "
                              f"{hybrid_defaults.direction})")
+    _add_planner_options(hybrid)
 
     assign_cmd = commands.add_parser(
         "assign", help="assign one field with several assigners: metrics and a figure",
@@ -499,10 +501,23 @@ def build_parser() -> argparse.ArgumentParser:
                       help="keep (default): plan the list as given, blocked positioners stay "
                            "home; resolve: first drop the fewest targets (lowest priority) "
                            "and flip parities so that no final poses collide")
+    _add_planner_options(plan)
     plan.add_argument("--out", default=f"{RESULTS_ROOT}/plan", metavar="DIR")
     plan.add_argument("--format", choices=["table", "csv", "json"], default="table")
     plan.set_defaults(run=_plan)
     return parser
+
+
+def _add_planner_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--approach", choices=APPROACHES, default=None,
+                        help="the attraction's path: line (the straight joint line) or fold "
+                             "(retract, rotate, extend); default line forward, fold in "
+                             "reverse. SDSS-V robots plan best with line (docs/hybrid.md)")
+    parser.add_argument("--zone-mm", type=_finite_float, default=DEFAULT_ZONE_MM,
+                        metavar="MM", help="the priority layer's status zone: clearance "
+                                           "above the collision distance within which a "
+                                           "lower-ranked neighbour yields (default "
+                                           f"{DEFAULT_ZONE_MM:g})")
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -514,7 +529,8 @@ def _plan(args: argparse.Namespace) -> int:
         raise StudyError(f"--t-max must be positive, got {args.t_max}")
     try:
         plan = plan_observation(args.configuration, args.targets, direction=args.direction,
-                                t_max_s=args.t_max, final_collisions=args.final_collisions)
+                                t_max_s=args.t_max, final_collisions=args.final_collisions,
+                                approach=args.approach, zone_mm=args.zone_mm)
     except ValueError as error:
         raise StudyError(str(error)) from None
     out = Path(args.out)

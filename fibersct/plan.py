@@ -16,7 +16,7 @@ import numpy as np
 
 from assignment import Assignment, resolve_final_collisions
 from models.geometry import to_instrument
-from models.hybrid import HybridResult, simulate
+from models.hybrid import DEFAULT_ZONE_MM, HybridResult, simulate
 from models.instrument import Configuration, read_configuration, read_target_list, xy_to_polar
 from models.targets import Targets
 
@@ -80,12 +80,15 @@ class ObservationPlan:
 
 def plan_observation(configuration: str | Path, target_list: str | Path, *,
                      direction: str = "reverse", t_max_s: float = 120.0,
-                     final_collisions: str = "keep", seed: int = 0) -> ObservationPlan:
+                     final_collisions: str = "keep", seed: int = 0,
+                     approach: str | None = None,
+                     zone_mm: float = DEFAULT_ZONE_MM) -> ObservationPlan:
     """Plan the observation of ``target_list`` on the instrument of ``configuration``.
 
     ``final_collisions="resolve"`` first drops the fewest targets (lowest total priority) so
     that no final poses collide, flipping parities where that helps; ``"keep"`` plans as
     given (the reverse planner then leaves blocked positioners home and reports them).
+    ``approach`` and ``zone_mm`` tune the planner (:func:`models.hybrid.simulate`).
     Locked positioners may not be given targets: ``ValueError`` names them.
 
     Examples
@@ -112,5 +115,6 @@ def plan_observation(configuration: str | Path, target_list: str | Path, *,
     priorities = np.where(assignment.assigned, wanted.targets.priority[
         np.maximum(assignment.target_of, 0)], 0)
     result = simulate(plane, assignment, direction=direction, t_max=t_max_s,
-                      priorities=priorities, seed=seed, record=True)
+                      priorities=priorities, seed=seed, record=True, approach=approach,
+                      zone_mm=zone_mm)
     return ObservationPlan(config, wanted.targets, assignment, result)

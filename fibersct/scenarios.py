@@ -24,7 +24,7 @@ from models.automata import MODELS
 from models.coordination import ENGINES, coordination_supervisor
 from models.focal_plane import FocalPlane, check_positioners, hex_focal_plane
 from models.geometry import PRESETS, preset
-from models.hybrid import DIRECTIONS, simulate
+from models.hybrid import APPROACHES, DEFAULT_ZONE_MM, DIRECTIONS, simulate
 from models.instrument import read_field, read_layout
 from models.targets import MAX_TARGETS, Targets, clustered_targets, random_targets
 
@@ -242,11 +242,19 @@ class HybridStudy(_Study):
     t_max_s: float = 30.0
     priority_layer: bool = True
     direction: str = "forward"
+    approach: str | None = None
+    zone_mm: float = DEFAULT_ZONE_MM
 
     def __post_init__(self):
         super().__post_init__()
         if not (self.t_max_s > 0 and np.isfinite(self.t_max_s)):
             raise ValueError(f"t_max must be positive finite seconds, got {self.t_max_s}")
+        if self.approach not in (None, *APPROACHES):
+            raise ValueError(f"unknown approach {self.approach!r}; choose one of "
+                             f"{', '.join(APPROACHES)}")
+        if not (self.zone_mm >= 0 and np.isfinite(self.zone_mm)):
+            raise ValueError(f"zone_mm must be a finite distance of at least 0, got "
+                             f"{self.zone_mm}")
         if self.direction not in DIRECTIONS:
             raise ValueError(f"unknown direction {self.direction!r}; choose one of "
                              f"{', '.join(DIRECTIONS)}")
@@ -260,7 +268,7 @@ class HybridStudy(_Study):
                               targets.priority[np.maximum(coordinated.target_of, 0)], 0)
         result = simulate(plane, coordinated, t_max=self.t_max_s, priorities=priorities,
                           priority_layer=self.priority_layer, direction=self.direction,
-                          seed=seed)
+                          approach=self.approach, zone_mm=self.zone_mm, seed=seed)
         converged = int(np.count_nonzero(result.converged))
         times = result.time_to_converge[result.converged]
         clear = np.ones(plane.n_positioners, dtype=bool)

@@ -44,12 +44,16 @@ from models.geometry import (
 from models.placement import place_given_up
 from models.sweep import comes_below, swept_clearance
 
-__all__ = ["APPROACHES", "DIRECTIONS", "HybridResult", "simulate"]
+__all__ = ["APPROACHES", "DEFAULT_ZONE_MM", "DIRECTIONS", "HybridResult", "simulate"]
 
 DIRECTIONS = ("forward", "reverse")
 """``forward``: the field drives each positioner from home to its target (the paper's scheme);
 ``reverse``: planned from the targets to home and played backwards (see :func:`simulate`)."""
 APPROACHES = ("line", "fold")
+
+DEFAULT_ZONE_MM = 3.0
+"""The priority layer's status zone: the clearance margin above the collision distance
+within which a lower-ranked neighbour yields."""
 """The attraction's path: the straight joint-space line, or retract–rotate–extend."""
 
 _REFRESH_STEPS = 50  # every so many steps all pair clearances are recomputed exactly
@@ -93,7 +97,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              t_max: float = 30.0, priorities=None, priority_layer: bool = True, seed=None,
              tolerance_mm: float | None = None, attraction_gain: float = 40.0,
              repulsion_gain: float = 2.0, avoidance_mm: float = 2.0,
-             zone_mm: float = 3.0, safety_brake: bool = True, deadlock_window_s: float = 1.0,
+             zone_mm: float = DEFAULT_ZONE_MM, safety_brake: bool = True,
+             deadlock_window_s: float = 1.0,
              escape_s: float = 2.0, direction: str = "forward", approach: str | None = None,
              free_positioners: str = "yield", record: bool = False) -> HybridResult:
     """Simulate hybrid coordination of every assigned positioner from home to its target.

@@ -18,16 +18,20 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
+from models.automata import default_routes, sweep_samples
 from models.coordination import coordination_supervisor
 from models.cspace import path_among_still
 from models.focal_plane import FocalPlane
 from models.geometry import collides, move_seconds
 
-__all__ = ["MAX_GROUP", "Placement", "place_given_up"]
+__all__ = ["MAX_GROUP", "Placement", "concurrent_stages", "place_given_up"]
 
 MAX_GROUP = 4
 """Largest group of given-up neighbours synthesized together (the route supervisor grows as
 the power of the group size)."""
+
+_BLOCKER_STEP_MM = 0.5
+"""Sampling of the routes along which the neighbours that wall a positioner in are named."""
 
 _GROUP_MAX_STATES = 2_000_000
 _GROUP_RESOLUTION_DEG = 15.0
@@ -100,8 +104,7 @@ def place_given_up(focal_plane: FocalPlane, target: np.ndarray, converged: np.nd
         groups = sorted((sorted(g) for g in nx.connected_components(graph)),
                         key=lambda g: -max(rank[g]))
         for group in groups:
-            near = set(group).union(*(focal_plane.neighbours_of(p).tolist() for p in group))
-            if not near & changed:
+            if not _around(focal_plane, group) & changed:
                 continue
             for members, knots in _attempts(focal_plane, group, target, still):
                 placement.stages.append((members, knots))
@@ -111,12 +114,65 @@ def place_given_up(focal_plane: FocalPlane, target: np.ndarray, converged: np.nd
                 moved |= set(members)
         changed = moved
     for p in sorted(remaining):
-        around = focal_plane.neighbours_of(p)
-        hit = np.asarray(collides(focal_plane.spec, focal_plane.centers[p], target[p],
-                                  focal_plane.centers[around], still[around]), dtype=bool)
-        placement.blocked[p] = sorted(set(around[hit].tolist())
-                                      | (remaining & set(around.tolist())))
+        placement.blocked[p] = _blockers(focal_plane, p, target, still, remaining)
+    placement.stages = concurrent_stages(focal_plane, placement.stages)
     return placement
+
+
+def concurrent_stages(focal_plane: FocalPlane, stages: list) -> list:
+    """Merge stages that cannot touch into waves played at the same time.
+
+    A stage is planned with everything outside it still, at the poses the stages before it
+    left. Two stages whose members are not neighbours never come near each other, so a stage
+    may start with the first wave after the last one holding a stage it touches (a shared
+    member or a neighbour of one): every stage it touches still ends before it starts, in the
+    order planned, and what it does not touch cannot meet it. The waves keep the
+    ``(members, knots)`` form, every member's knots from the wave's start.
+
+    Examples
+    --------
+    >>> from models.focal_plane import hex_focal_plane
+    >>> plane = hex_focal_plane(61)
+    >>> knots = {p: np.array([[0.0, 0.0, 0.0], [1.0, 10.0, 0.0]]) for p in (0, 1, 60)}
+    >>> waves = concurrent_stages(plane, [([0], {0: knots[0]}), ([60], {60: knots[60]}),
+    ...                                   ([1], {1: knots[1]})])
+    >>> [members for members, _ in waves]    # 60 is far from 0; 1 touches 0
+    [[0, 60], [1]]
+    """
+    waves: list[tuple[list, dict]] = []
+    for members, knots in stages:
+        reach = _around(focal_plane, members)
+        touched = [w for w, (wave_members, _) in enumerate(waves) if reach & set(wave_members)]
+        at = touched[-1] + 1 if touched else 0
+        if at == len(waves):
+            waves.append(([], {}))
+        waves[at][0].extend(members)
+        waves[at][1].update(knots)
+    return [(sorted(members), knots) for members, knots in waves]
+
+
+def _around(focal_plane: FocalPlane, members) -> set:
+    """The members and their neighbours."""
+    return set(members).union(*(focal_plane.neighbours_of(p).tolist() for p in members))
+
+
+def _blockers(focal_plane, p: int, target, still, remaining: set) -> list[int]:
+    """The neighbours that keep ``p`` home: those whose still pose collides with its target
+    and the other given-up ones; when there are none (``p`` is walled in, not covered),
+    those its default routes run into."""
+    spec, centers = focal_plane.spec, focal_plane.centers
+    around = focal_plane.neighbours_of(p)
+    hit = np.asarray(collides(spec, centers[p], target[p], centers[around], still[around]),
+                     dtype=bool)
+    found = set(around[hit].tolist()) | (remaining & set(around.tolist()))
+    if not found:
+        for route in default_routes(still[p], target[p]):
+            for a, b in zip(route[:-1], route[1:]):
+                poses = sweep_samples(spec, a, b, _BLOCKER_STEP_MM)
+                for q in around.tolist():
+                    if collides(spec, centers[p], poses, centers[q], still[q]).any():
+                        found.add(q)
+    return sorted(found)
 
 
 def _attempts(focal_plane, group, target, still):

@@ -115,6 +115,23 @@ def test_reverse_hybrid_of_the_assignment_as_it_is_runs(tmp_path):
     assert record["converged"] + record["given_up"] == record["assigned"]
 
 
+def test_hybrid_takes_the_planner_settings(tmp_path):
+    """``--approach`` and ``--zone-mm`` reach the planner and the saved configuration, and a
+    different setting is a different run."""
+    out = tmp_path / "line"
+    fibersct("hybrid", "--spec", "SDSS_V", "--populations", 7, "--scenarios", 1,
+             "--assigners", "oas", "--direction", "reverse", "--approach", "line",
+             "--zone-mm", 1, "--t-max", 6, "--jobs", 1, "--out", out)
+    config = json.loads((out / "config.json").read_text())
+    assert config["approach"] == "line" and config["zone_mm"] == 1.0
+    (record,) = read_results(out)
+    assert record["collisions"] == 0
+    process = fibersct("hybrid", "--spec", "SDSS_V", "--populations", 7, "--scenarios", 1,
+                       "--assigners", "oas", "--direction", "reverse", "--t-max", 6,
+                       "--jobs", 1, "--out", out, "--resume", check=False)
+    assert process.returncode == 2 and "another configuration" in process.stderr
+
+
 def test_assign_names_a_bad_option_of_the_exact_assigner(tmp_path):
     empty = tmp_path / "empty.csv"
     empty.write_text("x_mm,y_mm\n")
@@ -195,6 +212,8 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
     (["states", "--resolution", "abc"], "not a number"),
     (["states", "--engine", "bdd"], "invalid choice: 'bdd'"),
     (["hybrid", "--direction", "up"], "invalid choice: 'up'"),
+    (["hybrid", "--approach", "spiral"], "invalid choice: 'spiral'"),
+    (["hybrid", "--zone-mm", "nan"], "--zone-mm"),
     (["hybrid", "--final-collisions", "ignore"], "invalid choice: 'ignore'"),
     (["states", "--final-collisions", "drop"], "invalid choice: 'drop'"),
     (["states", "--field", "spiral"], "invalid choice: 'spiral'"),
