@@ -404,7 +404,11 @@ class _Run:
     trajectory: list | None
 
 
-_STALL_S = 5.0  # a reverse round ends when nothing on its way got 0.5° closer in this long
+_STALL_S = 1.0
+"""A reverse round ends when nothing on its way got 0.5° closer in this long. Measured
+against 5 s (docs/hybrid.md): the same positioners reached on 5 SDSS-V planes of 127, 6
+PAPER planes of 37 and 116 and 10 MOONS planes of 19, and the stuck rounds' CPU cut by up to
+three quarters."""
 
 
 def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_max: float,
