@@ -22,7 +22,7 @@ from models.automata import max_displacement_mm, sweep_samples
 from models.focal_plane import FocalPlane
 from models.geometry import arm_segments, move_seconds, segments_clear
 
-__all__ = ["DEFAULT_STEP_DEG", "cell_margin_mm", "path_among_still"]
+__all__ = ["DEFAULT_STEP_DEG", "cell_margin_mm", "clear_of", "grid_graph", "path_among_still"]
 
 DEFAULT_STEP_DEG = 2.0
 """Grid cell of the joint-space search (degrees in both joints)."""
@@ -36,7 +36,7 @@ def cell_margin_mm(spec, step_deg: float) -> float:
     return max_displacement_mm(spec, (step_deg / 2, step_deg / 2))
 
 
-def _clear(focal_plane: FocalPlane, p: int, poses_p: np.ndarray, others: np.ndarray,
+def clear_of(focal_plane: FocalPlane, p: int, poses_p: np.ndarray, others: np.ndarray,
            other_poses: np.ndarray, extra_mm: float) -> np.ndarray:
     """Whether each pose of ``p`` keeps ``2·safety + extra_mm`` from every other positioner."""
     spec, centers = focal_plane.spec, focal_plane.centers
@@ -51,7 +51,7 @@ def _clear(focal_plane: FocalPlane, p: int, poses_p: np.ndarray, others: np.ndar
 
 def _segment_clear(focal_plane, p, a, b, others, other_poses) -> bool:
     samples = sweep_samples(focal_plane.spec, a, b, _END_STEP_MM)
-    return bool(_clear(focal_plane, p, samples, others, other_poses, 0.0).all())
+    return bool(clear_of(focal_plane, p, samples, others, other_poses, 0.0).all())
 
 
 def path_among_still(focal_plane: FocalPlane, p: int, start, goal, poses,
@@ -84,12 +84,12 @@ def path_among_still(focal_plane: FocalPlane, p: int, start, goal, poses,
     betas = np.linspace(b0, b1, max(2, math.ceil((b1 - b0) / step_deg) + 1))
     grid = np.stack(np.meshgrid(alphas, betas, indexing="ij"), axis=-1).reshape(-1, 2)
     step = max(alphas[1] - alphas[0], betas[1] - betas[0])
-    free = _clear(focal_plane, p, grid, others, other_poses, cell_margin_mm(spec, step))
+    free = clear_of(focal_plane, p, grid, others, other_poses, cell_margin_mm(spec, step))
     entries = _joins(focal_plane, p, start, grid, free, alphas, betas, others, other_poses)
     exits = _joins(focal_plane, p, goal, grid, free, alphas, betas, others, other_poses)
     if not entries or not exits:
         return None
-    graph = _grid_graph(free, alphas.size, betas.size, grid, spec)
+    graph = grid_graph(free, alphas.size, betas.size, grid, spec)
     source = np.array(entries)
     times, predecessor, origin = dijkstra(graph, indices=source, return_predecessors=True,
                                           min_only=True)
@@ -117,8 +117,9 @@ def _joins(focal_plane, p, pose, grid, free, alphas, betas, others, other_poses)
     return found
 
 
-def _grid_graph(free: np.ndarray, na: int, nb: int, grid: np.ndarray, spec):
-    """8-connected edges between free cells, weighted by joint time."""
+def grid_graph(free: np.ndarray, na: int, nb: int, grid: np.ndarray, spec):
+    """The sparse graph of 8-connected edges between free cells (``free`` flat over the
+    ``na × nb`` grid of poses ``grid``), weighted by joint time."""
     index = np.arange(na * nb).reshape(na, nb)
     rows, cols = [], []
     for da, db in ((1, 0), (0, 1), (1, 1), (1, -1)):

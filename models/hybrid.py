@@ -50,11 +50,11 @@ DIRECTIONS = ("forward", "reverse")
 """``forward``: the field drives each positioner from home to its target (the paper's scheme);
 ``reverse``: planned from the targets to home and played backwards (see :func:`simulate`)."""
 APPROACHES = ("line", "fold")
+"""The attraction's path: the straight joint-space line, or retract–rotate–extend."""
 
 DEFAULT_ZONE_MM = 3.0
 """The priority layer's status zone: the clearance margin above the collision distance
 within which a lower-ranked neighbour yields."""
-"""The attraction's path: the straight joint-space line, or retract–rotate–extend."""
 
 _REFRESH_STEPS = 50  # every so many steps all pair clearances are recomputed exactly
 
@@ -76,6 +76,7 @@ class HybridResult:
     dropped: np.ndarray | None = None  # reverse plans: assigned positioners given up
     rounds: int = 1                    # reverse plans: runs made until every kept one got home
     placed: np.ndarray | None = None   # reverse plans: given up, then placed after the plan
+    held: np.ndarray | None = None     # reverse plans: held at their targets, placed before
     blocked: dict = field(default_factory=dict)  # reverse plans: left home -> blocking nbrs
     fibre_error_mm: np.ndarray = field(default_factory=lambda: np.zeros(0))  # final ferrule
     # to target position, mm (NaN for free positioners)
@@ -223,22 +224,31 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         time_to_converge = np.where(converged, run.arrival_s, np.nan)
         dropped = np.zeros(n, dtype=bool)
         rounds = 1
-        placed, blocked = None, {}
+        placed, blocked, held = None, {}, None
         trajectory = np.array(run.trajectory) if record else None
         final_poses = run.final_poses
     else:
-        run, keep, rounds = _reverse_rounds(focal_plane, home, target, assigned, rank, field,
-                                            t_max, record)
-        converged = keep.copy()
+        run, keep, held, first, rounds = _reverse_rounds(focal_plane, home, target, assigned,
+                                                         rank, field, t_max, record)
+        time_to_converge = np.full(n, np.nan)
+        start_s, frames = _play_placement(focal_plane, first, 0.0, home.copy(), target, dt,
+                                          tolerance_mm, time_to_converge, record)
         # forward arrival = the plan's length minus the last time it stood at its target
-        time_to_converge = np.where(converged, run.time_s - run.left_start_s, np.nan)
+        moved = keep & ~held
+        time_to_converge[moved] = start_s + (run.time_s - run.left_start_s)[moved]
         trajectory = None
         if record:
-            trajectory = np.array(run.trajectory[::-1])
-            trajectory[0] = home     # the run ends within a micrometre of home: start there
+            played = np.array(run.trajectory[::-1])
+            played[0, ~held] = home[~held]   # the run ends within a micrometre of home
+            if frames:   # home, the held ones placed, then the run (its first frame is
+                #          the placement's last)
+                trajectory = np.concatenate([home[None], np.array(frames), played[1:]])
+            else:
+                trajectory = played
         placement = place_given_up(focal_plane, target, keep, assigned & ~keep, rank)
-        time_s, frames = _play_placement(focal_plane, placement, run.time_s, target, keep,
-                                         home, dt, tolerance_mm, time_to_converge, record)
+        time_s, frames = _play_placement(focal_plane, placement, start_s + run.time_s,
+                                         np.where(keep[:, None], target, home), target, dt,
+                                         tolerance_mm, time_to_converge, record)
         converged = keep | placement.placed
         if record and frames:
             trajectory = np.concatenate([trajectory, np.array(frames)])
@@ -258,17 +268,18 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
         steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory,
         dropped=dropped, rounds=rounds, placed=placed, blocked=blocked,
+        held=held if direction == "reverse" else None,
         fibre_error_mm=fibre_error)
 
 
-def _play_placement(focal_plane, placement, start_s, target, keep, home, dt, tolerance_mm,
+def _play_placement(focal_plane, placement, start_s, poses, target, dt, tolerance_mm,
                     time_to_converge, record):
-    """Append the placement's stages after the plan, each starting on a frame: the first
-    frame where each member's ferrule is within ``tolerance_mm`` of its target goes into
-    ``time_to_converge``, and (``record``) the frames every ``dt`` with the others still.
-    Returns the plan's new length and the frames."""
+    """Play the placement's stages from ``start_s`` with everyone at ``poses``, each stage
+    starting on a frame: the frame from which each member's ferrule stays within
+    ``tolerance_mm`` of its target goes into ``time_to_converge`` (unless it ends elsewhere:
+    a neighbour that made way and went back home), and (``record``) the frames every ``dt``
+    with the others still. Returns the time the stages end and the frames."""
     spec, centers = focal_plane.spec, focal_plane.centers
-    poses = np.where(keep[:, None], target, home)
     t0, frames = start_s, []
     for members, knots in placement.stages:
         length = max(float(k[-1, 0]) for k in knots.values())
@@ -281,12 +292,17 @@ def _play_placement(focal_plane, placement, start_s, target, keep, home, dt, tol
                                            np.interp(times, k[:, 0], k[:, 2])])
             _, ferrule = forward_kinematics(spec, centers[p], stage[:, p, 0], stage[:, p, 1])
             _, goal = forward_kinematics(spec, centers[p], target[p, 0], target[p, 1])
-            there = np.hypot(*(ferrule - goal).T) <= tolerance_mm
-            time_to_converge[p] = t0 + (int(np.argmax(there)) + 1) * dt
-        stage[-1, members] = target[members]
+            away = np.flatnonzero(np.hypot(*(ferrule - goal).T) > tolerance_mm)
+            if np.abs(k[-1, 1:] - target[p]).max() > 1e-9 or \
+                    (not away.size and np.isfinite(time_to_converge[p])):
+                continue         # back home after making way, or there all along
+            # from when it stays there: a neighbour that made way had been there before
+            time_to_converge[p] = t0 + ((int(away[-1]) + 1) if away.size else 0) * dt + dt
+        for p in members:
+            stage[-1, p] = knots[p][-1, 1:]
         if record:
             frames.extend(stage)
-        poses[members] = target[members]
+        poses[members] = stage[-1, members]
         t0 += count * dt
     return t0, frames
 
@@ -295,8 +311,13 @@ _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan star
 
 
 def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, record):
-    """Plan from the targets to home until every kept positioner gets home; returns the last
-    run, the kept positioners and the number of rounds."""
+    """Plan from the targets to home until every kept positioner gets home or is held.
+
+    A positioner stuck once is retried ahead of its neighbours by the other approach; stuck
+    again, it is *held* at its target while the others plan around it, and placed before the
+    plan, with everyone else home (:func:`~models.placement.place_given_up`). One that cannot
+    be placed so is given up (home) and the plan made again. Returns the last run, the kept
+    positioners (held ones included), the held ones, their placement and the rounds."""
     spec, centers = focal_plane.spec, focal_plane.centers
     pairs = focal_plane.neighbours.reshape(-1, 2)
     i, j = pairs[:, 0], pairs[:, 1]
@@ -308,6 +329,7 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
                   collides(spec, centers[j], target[j], centers[i], home[i]))
     boost = np.zeros_like(rank)
     promoted = np.zeros_like(assigned)
+    held = np.zeros_like(assigned)       # kept at their targets, placed before the plan
     pinned = np.zeros_like(assigned)     # free positioners that must not move
     # home is reached within a micrometre; "still at the target" keeps the run's tolerance,
     # the forward convergence criterion
@@ -316,38 +338,45 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
     rounds = 0
     while True:
         rounds += 1
-        level = np.zeros_like(rank)
-        if pairs.size:
-            first_i = blocks[0] & keep[i] & keep[j]
-            first_j = blocks[1] & keep[i] & keep[j]
-            for _ in range(8):   # longest chains of "must leave before", cycles cut at 8
-                new = level.copy()
-                np.maximum.at(new, i[first_i], level[j[first_i]] + 1)
-                np.maximum.at(new, j[first_j], level[i[first_j]] + 1)
-                if (new == level).all():
-                    break
-                level = new
+        level = _precedence_levels(i, j, blocks, keep, rank)
         start = np.where(keep[:, None], target, home)
-        free = ~keep & ~pinned
-        run = _run(focal_plane, start, home, keep | free, keep, rank + 10 * level + boost,
-                   back, t_max, record=record, stop_when_stalled=True, finish=keep | free,
-                   line_only=promoted)
-        stuck = keep & ~run.arrived
+        moving, free = keep & ~held, ~keep & ~pinned
+        run = _run(focal_plane, start, home, moving | free, moving, rank + 10 * level + boost,
+                   back, t_max, record=record, stop_when_stalled=True, finish=moving | free,
+                   switched=promoted)
+        stuck = moving & ~run.arrived
         astray = free & ~run.at_goal
         if not stuck.any() and not astray.any():
-            return run, keep, rounds
-        pinned |= astray
-        if not stuck.any():
+            first = place_given_up(focal_plane, target, np.zeros_like(held), held, rank)
+            unplaced = held & ~first.placed
+            if not unplaced.any():
+                return run, keep, held, first, rounds
+            held &= ~unplaced            # given up: home, and the plan made again
+            keep = _plannable(focal_plane, home, target, keep & ~unplaced, rank)
             continue
-        retry = stuck & ~promoted  # once more, ahead of every neighbour, along the joint line
+        pinned |= astray
+        retry = stuck & ~promoted  # once more, ahead of every neighbour, by the other approach
         boost[retry] = 1e6
         promoted |= retry
-        give_up = stuck & ~retry
-        keep &= ~give_up
-        # a positioner given up waits at home: a kept neighbour whose target pose collides
-        # with that home pose must go too (its plan would start in collision)
-        if give_up.any():
-            keep = _plannable(focal_plane, home, target, keep, rank)
+        held |= stuck & ~retry
+
+
+def _precedence_levels(i, j, blocks, keep, rank) -> np.ndarray:
+    """Per positioner, the longest chain of kept neighbours that must leave their targets
+    after it (its target pose overlaps their home), cycles cut at 8."""
+    level = np.zeros_like(rank)
+    if not i.size:
+        return level
+    first_i = blocks[0] & keep[i] & keep[j]
+    first_j = blocks[1] & keep[i] & keep[j]
+    for _ in range(8):
+        new = level.copy()
+        np.maximum.at(new, i[first_i], level[j[first_i]] + 1)
+        np.maximum.at(new, j[first_j], level[i[first_j]] + 1)
+        if (new == level).all():
+            break
+        level = new
+    return level
 
 
 def _plannable(focal_plane, home, target, assigned, rank) -> np.ndarray:
@@ -413,12 +442,15 @@ three quarters."""
 
 def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_max: float,
          record: bool = False, stop_when_stalled: bool = False, finish=None,
-         line_only=None) -> _Run:
+         switched=None) -> _Run:
     """One run of the field from ``start`` to ``goal`` for the ``active`` positioners (the
     others stay where they start); convergence and deadlocks are those of ``counted``; the run
-    ends when every one of ``finish`` (default ``counted``) is at its goal. With the "fold"
-    approach, the positioners of ``line_only`` still take the straight joint-space line."""
+    ends when every one of ``finish`` (default ``counted``) is at its goal. The positioners of
+    ``switched`` take the other approach than the field's ("line" for "fold" and back)."""
     finish = counted if finish is None else finish
+    folding = np.full(focal_plane.n_positioners, field.approach == "fold")
+    if switched is not None:
+        folding ^= switched
     spec = focal_plane.spec
     n = focal_plane.n_positioners
     dt = field.dt
@@ -491,18 +523,15 @@ def _run(focal_plane, start, goal, active, counted, priority, field: _Field, t_m
                     break
                 closest_before = closest.copy()
         error = q - target
-        if field.approach == "fold":
+        pull = error
+        if folding.any():
             # retract, rotate, extend: alpha turns only with beta folded
             goal_now = target.copy()
-            turning = np.abs(q[:, 0] - target[:, 0]) > 1.0
-            if line_only is not None:
-                turning &= ~line_only
+            turning = folding & (np.abs(q[:, 0] - target[:, 0]) > 1.0)
             folded = np.abs(q[:, 1] - fold_beta) <= 3.0
             goal_now[turning, 1] = fold_beta
             goal_now[turning & ~folded, 0] = q[turning & ~folded, 0]
             pull = q - goal_now
-        else:
-            pull = error
         u = np.where(active[:, None], -k_att * pull, 0.0)
         if pairs.size:
             # exact clearances (and gradients) only for the pairs that may be inside the zone;

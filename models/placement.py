@@ -23,6 +23,7 @@ from models.coordination import coordination_supervisor
 from models.cspace import path_among_still
 from models.focal_plane import FocalPlane
 from models.geometry import collides, move_seconds
+from models.pair_search import pair_path_among_still
 
 __all__ = ["MAX_GROUP", "Placement", "concurrent_stages", "place_given_up"]
 
@@ -108,9 +109,11 @@ def place_given_up(focal_plane: FocalPlane, target: np.ndarray, converged: np.nd
                 continue
             for members, knots in _attempts(focal_plane, group, target, still):
                 placement.stages.append((members, knots))
-                still[members] = target[members]
-                placement.placed[members] = True
-                remaining -= set(members)
+                for p in members:             # a neighbour that made way ends where it was
+                    still[p] = knots[p][-1, 1:]
+                placed = [p for p in members if p in remaining]
+                placement.placed[placed] = True
+                remaining -= set(placed)
                 moved |= set(members)
         changed = moved
     for p in sorted(remaining):
@@ -176,15 +179,53 @@ def _blockers(focal_plane, p: int, target, still, remaining: set) -> list[int]:
 
 
 def _attempts(focal_plane, group, target, still):
-    """Placements of a group: all of it by its route supervisor, else member by member."""
+    """Placements of a group: all of it by its route supervisor, else member by member, else
+    two at a time by a coupled search (:func:`models.pair_search.pair_path_among_still`):
+    two given-up neighbours together, or one with a neighbour that moves out of its way and
+    back."""
     if 1 < len(group) <= MAX_GROUP:
         knots = _group_plan(focal_plane, group, target, still)
         if knots is not None:
             yield list(group), knots
             return
-    for p in sorted(group):
+    still = still.copy()
+    waiting = sorted(group)
+    for p in list(waiting):
         path = path_among_still(focal_plane, p, still[p], target[p], still)
         if path is not None:
-            still = still.copy()
             still[p] = target[p]
+            waiting.remove(p)
             yield [p], {p: _timed(focal_plane.spec, path)}
+    for p in list(waiting):
+        if p not in waiting:
+            continue
+        for q, goal_q in _partners(focal_plane, p, waiting, target, still):
+            path = pair_path_among_still(focal_plane, p, q, still[[p, q]],
+                                         [target[p], goal_q], still)
+            if path is not None:
+                still[[p, q]] = path[-1]
+                waiting = [r for r in waiting if r not in (p, q)]
+                yield [p, q], _pair_knots(focal_plane.spec, p, q, path)
+                break
+
+
+def _partners(focal_plane, p: int, waiting: list, target, still):
+    """Who may move with ``p``: a waiting neighbour, to its own target; then a placed
+    neighbour in its way (whose still pose collides with ``p``'s target or its straight
+    line), out and back to where it stands."""
+    for q in focal_plane.neighbours_of(p).tolist():
+        if q in waiting:
+            yield q, target[q]
+    line = sweep_samples(focal_plane.spec, still[p], target[p], _BLOCKER_STEP_MM)
+    for q in focal_plane.neighbours_of(p).tolist():
+        if q not in waiting and collides(focal_plane.spec, focal_plane.centers[p], line,
+                                         focal_plane.centers[q], still[q]).any():
+            yield q, still[q]
+
+
+def _pair_knots(spec, p: int, q: int, path: np.ndarray) -> dict:
+    """Knots of a coupled path: both move over each leg for the slower one's time."""
+    legs = np.maximum(move_seconds(spec, path[:-1, 0], path[1:, 0]),
+                      move_seconds(spec, path[:-1, 1], path[1:, 1]))
+    times = np.concatenate([[0.0], np.cumsum(legs)])
+    return {p: np.column_stack([times, path[:, 0]]), q: np.column_stack([times, path[:, 1]])}

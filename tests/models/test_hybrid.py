@@ -123,14 +123,15 @@ def test_a_reverse_plan_replays_without_collision_and_converges_whom_it_keeps(n,
     assert (result.converged | result.dropped == a.assigned).all()
     assert not (result.converged & result.dropped).any()
     _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
-    # the forward arrival times are when the replay reaches each target
+    # the forward arrival times are when the replay reaches each target to stay (one that
+    # made way for a neighbour had been there before)
     _, ferrule = forward_kinematics(plane.spec, plane.centers, result.trajectory[..., 0],
                                     result.trajectory[..., 1])
     _, goal = forward_kinematics(plane.spec, plane.centers, a.poses[:, 0], a.poses[:, 1])
     for p in np.flatnonzero(result.converged).tolist():
         there = np.hypot(*(ferrule[:, p] - goal[p]).T) <= 0.1
         arrival = int(round(result.time_to_converge[p] / plane.spec.dt_s))
-        assert there[arrival] and not there[:arrival].any() and there[-1]
+        assert there[arrival:].all() and not there[arrival - 1]
 
 
 def test_reverse_planning_converges_a_crossing_pair_that_forward_cannot_order():
@@ -165,14 +166,16 @@ def test_unknown_options_are_value_errors(kwargs, message):
 
 @pytest.mark.parametrize("n, seed", [(19, 17), (37, 1)])
 def test_given_up_positioners_are_placed_after_the_plan_and_the_rest_reported(n, seed):
-    """Fields where the reverse field gives positioners up: placed afterwards (by a joint
-    search or a route supervisor among still neighbours), the plan still valid; what stays
-    home is named with its blocking neighbours."""
+    """Fields where the reverse field gets positioners stuck: held at their targets and
+    placed before the plan, or given up and placed after it (by a joint search, a coupled
+    search of two or a route supervisor among still neighbours), the plan still valid; what
+    stays home is named with its blocking neighbours."""
     plane = hex_focal_plane(n)
     field = random_targets(plane, n, seed=seed)
     a = assign(plane, field, "optimal")
     result = simulate(plane, a, t_max=6.0, seed=seed, direction="reverse", record=True)
-    assert result.placed.any() and result.collisions == 0
+    assert (result.placed.any() or result.held.any()) and result.collisions == 0
+    assert not (result.held & ~result.converged).any()
     assert (result.converged == (a.assigned & ~result.dropped)).all()
     assert set(result.blocked) == set(np.flatnonzero(result.dropped).tolist())
     for p, blockers in result.blocked.items():
