@@ -138,8 +138,10 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         its target. ``"reverse"``: plan backwards — the field drives every positioner from
         its target to home, and the run played backwards is the coordination (see
         docs/hybrid.md). A positioner that does not get home is retried once with the top
-        priority, then given up (it stays home and counts as not converged) and the plan is
-        made again without it. Free positioners may be pushed aside but must be home again
+        priority by the other approach, then held at its target while the others plan
+        around it (``held``), and placed before the plan with everyone else home; one that
+        cannot be placed so is given up (it stays home and counts as not converged) and the
+        plan is made again without it. Free positioners may be pushed aside but must be home again
         when a round ends; one that is not stays fixed in the rounds after. Final poses that
         collide are not an error: the lower-ranked positioner of such a pair waits at home.
         After the plan, the given-up positioners are placed among still neighbours where they

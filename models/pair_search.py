@@ -37,7 +37,7 @@ __all__ = ["PAIR_STEP_DEG", "pair_path_among_still"]
 PAIR_STEP_DEG = 2.0
 """Grid cell of the coupled search (degrees in both joints of both positioners)."""
 
-MAX_EXPANSIONS = 5_000
+MAX_EXPANSIONS = 1_500
 """Nodes the search expands before it gives up (a bound on its time: up to about 1.5 ms each)."""
 
 _GREED = 2.0
