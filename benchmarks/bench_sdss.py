@@ -29,6 +29,7 @@ import sys
 import time
 from datetime import date
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import shapely
@@ -41,7 +42,7 @@ from models.geometry import arm_polygons, collides, forward_kinematics, move_sec
 from models.hybrid import simulate  # noqa: E402
 
 LAYOUTS = {"hex 37": 37, "hex 127": 127, "hex 547": 547, "500 robots": 500}
-PLANNERS = {"fold, zone 3 mm (default)": {},
+PLANNERS: dict[str, dict[str, Any]] = {"fold, zone 3 mm (default)": {},
             "line, zone 1 mm": dict(approach="line", zone_mm=1.0)}
 """The reverse planner's settings compared: its defaults, and the straight joint line with a
 narrow priority zone (``fibersct hybrid --approach line --zone-mm 1``)."""

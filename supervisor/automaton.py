@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,8 +43,9 @@ class Automaton:
     """
 
     __slots__ = (
-        "_n_states", "_events", "_controllable", "_src", "_event", "_dst", "_offsets",
-        "_marked", "_init", "_state_labels", "_product_states", "_table", "_name",
+        "_n_states", "_events", "_controllable", "_observable", "_forcible", "_src", "_event",
+        "_dst", "_offsets", "_marked", "_init", "_state_labels", "_product_states", "_table",
+        "_name",
     )
 
     def __init__(
@@ -62,6 +64,8 @@ class Automaton:
         name: str = "",
         presorted: bool = False,
         check: bool = True,
+        observable: ArrayLike | None = None,
+        forcible: ArrayLike | None = None,
     ):
         n_states = int(n_states)
         events = tuple(str(e) for e in events)
@@ -116,6 +120,8 @@ class Automaton:
         self._n_states = n_states
         self._events = events
         self._controllable = _readonly(controllable.copy())
+        self._observable = _event_flags(observable, len(events), True, "observable")
+        self._forcible = _event_flags(forcible, len(events), False, "forcible")
         self._src, self._event, self._dst = _readonly(src), _readonly(event), _readonly(dst)
         self._offsets = _readonly(offsets)
         self._marked = _readonly(marked.copy())
@@ -253,11 +259,14 @@ class Automaton:
                    state_labels=labels, name=name)
 
     @classmethod
-    def empty(cls, events: Sequence[str] = (), controllable: ArrayLike = ()) -> Automaton:
+    def empty(cls, events: Sequence[str] = (), controllable: ArrayLike = (), *,
+              observable: ArrayLike | None = None,
+              forcible: ArrayLike | None = None) -> Automaton:
         """The automaton with no state (empty language) over the given alphabet."""
         nothing = np.zeros(0, np.int32)
         return cls(0, events, np.asarray(controllable, bool).reshape(-1),
-                   nothing, nothing, nothing, np.zeros(0, bool), -1)
+                   nothing, nothing, nothing, np.zeros(0, bool), -1, observable=observable,
+                   forcible=forcible)
 
     # -- sizes and alphabets -----------------------------------------------------------
 
@@ -278,6 +287,24 @@ class Automaton:
     def controllable(self) -> np.ndarray:
         """Boolean array aligned with :attr:`events`."""
         return self._controllable
+
+    @property
+    def observable(self) -> np.ndarray:
+        """Boolean array aligned with :attr:`events` (libFAUDES's ``o`` flag clears it;
+        default all observable)."""
+        return self._observable
+
+    @property
+    def forcible(self) -> np.ndarray:
+        """Boolean array aligned with :attr:`events` (libFAUDES's ``F`` flag; default none)."""
+        return self._forcible
+
+    def event_flags(self, keep=None) -> dict[str, Any]:
+        """The observable and forcible flags (of the events ``keep`` selects, an index array
+        or mask), as keyword arguments of :class:`Automaton` for an automaton over them."""
+        if keep is None:
+            return dict(observable=self._observable, forcible=self._forcible)
+        return dict(observable=self._observable[keep], forcible=self._forcible[keep])
 
     @property
     def controllable_events(self) -> tuple[str, ...]:
@@ -384,7 +411,7 @@ class Automaton:
         """
         keep = np.asarray(keep, dtype=bool)
         if self._n_states == 0 or not keep[self._init]:
-            return Automaton.empty(self._events, self._controllable)
+            return Automaton.empty(self._events, self._controllable, **self.event_flags())
         if keep.all():  # immutable: the automaton itself is its own restriction
             return self
         new_index = np.cumsum(keep, dtype=np.int64) - 1
@@ -396,7 +423,7 @@ class Automaton:
             kept.size, self._events, self._controllable, new_index[self._src[inside]],
             self._event[inside], new_index[self._dst[inside]], self._marked[kept],
             new_index[self._init], state_labels=labels, product_states=product,
-            name=self._name, presorted=True, check=False,
+            name=self._name, presorted=True, check=False, **self.event_flags(),
         )
 
     def with_events(self, events: Iterable[str], controllable: Iterable[bool]) -> Automaton:
@@ -410,11 +437,13 @@ class Automaton:
                 continue
             names.append(e)
             flags.append(bool(c))
+        added = len(names) - len(self._events)    # new events: observable, not forcible
         return Automaton(self._n_states, names, np.array(flags, bool),
                          self._src, self._event, self._dst,
                          self._marked, self._init, state_labels=self._state_labels,
                          product_states=self._product_states, name=self._name, presorted=True,
-                         check=False)
+                         check=False, observable=np.r_[self._observable, np.ones(added, bool)],
+                         forcible=np.r_[self._forcible, np.zeros(added, bool)])
 
     def selfloop(self, events: Iterable[str],
                  controllable: Iterable[bool] | None = None) -> Automaton:
@@ -435,16 +464,27 @@ class Automaton:
         dst = np.concatenate([self._dst, np.repeat(np.arange(n, dtype=np.int32), idx.size)])
         return Automaton(n, lifted.events, lifted.controllable, src, event, dst, self._marked,
                          self._init, state_labels=self._state_labels,
-                         product_states=self._product_states, name=self._name)
+                         product_states=self._product_states, name=self._name,
+                         **lifted.event_flags())
 
     def renamed(self, name: str) -> Automaton:
         """The same automaton with another name."""
         return Automaton(self._n_states, self._events, self._controllable, self._src,
                          self._event, self._dst, self._marked, self._init,
                          state_labels=self._state_labels, product_states=self._product_states,
-                         name=name, presorted=True, check=False)
+                         name=name, presorted=True, check=False, **self.event_flags())
 
     def __repr__(self) -> str:
         name = f"{self._name!r}, " if self._name else ""
         return (f"Automaton({name}n_states={self._n_states}, n_transitions={self.n_transitions}, "
                 f"events={len(self._events)}, controllable={int(self._controllable.sum())})")
+
+
+def _event_flags(flags, n_events: int, default: bool, name: str) -> np.ndarray:
+    """One read-only flag per event (all ``default`` when ``flags`` is None)."""
+    if flags is None:
+        return _readonly(np.full(n_events, default, dtype=bool))
+    flags = np.asarray(flags, dtype=bool).reshape(-1)
+    if flags.size != n_events:
+        raise ModelError(f"{name} must have one flag per event")
+    return _readonly(flags.copy())

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from supervisor.budget import StateBudget
 from supervisor.encoding import ProductStates, StateCoder, code_index
 from supervisor.errors import ModelError
 
-__all__ = ["sync", "product", "compose", "Composition", "union_alphabet"]
+__all__ = ["sync", "product", "compose", "Composition", "union_alphabet", "union_flags"]
 
 PLANT, SPEC = "plant", "spec"
 
@@ -43,6 +44,31 @@ def union_alphabet(components: Sequence[Automaton]) -> tuple[tuple[str, ...], np
                 names[e] = c
                 owner[e] = k
     return tuple(names), np.array(list(names.values()), dtype=bool)
+
+
+def union_flags(components: Sequence[Automaton], events: Sequence[str]) -> dict[str, Any]:
+    """The observable and forcible flags of ``events`` in the components that have them, as
+    keyword arguments of :class:`Automaton`.
+
+    Raises ``ModelError`` when two components disagree on an event's flag.
+    """
+    where = {e: i for i, e in enumerate(events)}
+    flags: dict[str, np.ndarray] = {}
+    for name in ("observable", "forcible"):
+        value = np.zeros(len(events), dtype=bool)
+        seen = np.full(len(events), -1)
+        for k, a in enumerate(components):
+            for e, f in zip(a.events, getattr(a, name).tolist()):
+                i = where.get(e)
+                if i is None:
+                    continue
+                if seen[i] >= 0 and value[i] != f:
+                    raise ModelError(f"event {e!r} is {'' if value[i] else 'not '}{name} in "
+                                     f"component {seen[i]} but {'' if f else 'not '}{name} in "
+                                     f"component {k} ({a.name or 'unnamed'})")
+                value[i], seen[i] = f, k
+        flags[name] = value
+    return flags
 
 
 @dataclass(frozen=True)
@@ -133,9 +159,11 @@ def _compose(
         shared = set(components[0].events).intersection(*(a.events for a in components[1:]))
         keep = [i for i, e in enumerate(events) if e in shared]
         events, controllable = tuple(events[i] for i in keep), controllable[keep]
+    flags = union_flags(components, events)
     name = "||".join(a.name for a in components) if any(a.name for a in components) else ""
     if any(a.n_states == 0 for a in components):
-        return Composition(Automaton.empty(events, controllable).renamed(name), np.zeros(0, bool))
+        return Composition(Automaton.empty(events, controllable, **flags).renamed(name),
+                           np.zeros(0, bool))
 
     K = len(components)
     exclusions = [(int(k), int(l), np.asarray(f, dtype=bool)) for k, l, f in exclusions]
@@ -148,7 +176,8 @@ def _compose(
                              f"{forbidden.shape}, expected "
                              f"{(components[k].n_states, components[l].n_states)}")
     if any(f[components[k].init, components[l].init] for k, l, f in exclusions):
-        return Composition(Automaton.empty(events, controllable).renamed(name), np.zeros(0, bool))
+        return Composition(Automaton.empty(events, controllable, **flags).renamed(name),
+                           np.zeros(0, bool))
     coder = StateCoder(tuple(a.n_states for a in components))
     local = [{e: i for i, e in enumerate(a.events)} for a in components]
     # per component and local event: where it is enabled, and the change of the code word
@@ -282,7 +311,8 @@ def _compose(
     src, event, dst = cat(src_chunks), cat(event_chunks), cat(dst_chunks)
     automaton = Automaton(
         n, events, controllable, src, event, dst, is_marked, 0,
-        product_states=ProductStates(coder, all_codes), name=name, presorted=True, check=False)
+        product_states=ProductStates(coder, all_codes), name=name, presorted=True, check=False,
+        **flags)
     return Composition(automaton, bad_mask)
 
 

@@ -39,13 +39,17 @@ def _closure_of(silent: dict[int, list[int]]):
 
 def subsets(init_states: Iterable[int], moves: dict[int, list[tuple[int, int]]],
             silent: dict[int, list[int]], marked: np.ndarray, names: tuple[str, ...],
-            flags: np.ndarray, budget: StateBudget, name: str = "") -> Automaton:
+            flags: np.ndarray, budget: StateBudget, name: str = "",
+            event_flags: dict | None = None) -> Automaton:
     """The subset construction from ``init_states`` over ``moves`` (state → (event, state)
-    pairs, events indexing ``names``) with the silent moves ``silent`` (state → states)."""
+    pairs, events indexing ``names``) with the silent moves ``silent`` (state → states).
+    ``event_flags``: the observable and forcible flags of ``names``
+    (:meth:`Automaton.event_flags`)."""
+    event_flags = event_flags or {}
     closure = _closure_of(silent)
     start = closure(init_states)
     if not start:
-        return Automaton.empty(names, flags)
+        return Automaton.empty(names, flags, **event_flags)
     elements = len(start)  # a subset's members cost memory like transitions do
     index = {start: 0}
     queue = [start]
@@ -70,7 +74,7 @@ def subsets(init_states: Iterable[int], moves: dict[int, list[tuple[int, int]]],
             dst.append(index[target])
     is_marked = np.array([bool(marked[list(s)].any()) for s in index], dtype=bool)
     return Automaton(len(index), names, flags, np.array(src, np.int64), np.array(ev, np.int64),
-                     np.array(dst, np.int64), is_marked, 0, name=name)
+                     np.array(dst, np.int64), is_marked, 0, name=name, **event_flags)
 
 
 def tables(n_states: int, src, event, dst, silent_event: int = -1):
@@ -147,15 +151,16 @@ _HASH_SEED = 0x5EED
 
 def table_subsets(table: np.ndarray, init_states, silent_src, silent_dst, marked: np.ndarray,
                   names: tuple[str, ...], flags: np.ndarray, budget: StateBudget,
-                  name: str = "") -> Automaton:
+                  name: str = "", event_flags: dict | None = None) -> Automaton:
     """The subset construction over a deterministic transition ``table`` (``n × events``,
     -1 undefined) with silent moves ``silent_src[k] → silent_dst[k]``, a level of subsets at
     a time with array operations.
 
     Subsets are sorted member arrays; they are told apart by two independent 64-bit sums of
     random weights of their members (a wrong merge needs both to collide: about 2^-128 per
-    pair) and then by their sizes.
+    pair) and then by their sizes. ``event_flags`` as for :func:`subsets`.
     """
+    event_flags = event_flags or {}
     n, k = table.shape
     rng = np.random.default_rng(_HASH_SEED)
     weight = rng.integers(1, 2**63, size=(2, n), dtype=np.uint64)
@@ -193,7 +198,7 @@ def table_subsets(table: np.ndarray, init_states, silent_src, silent_dst, marked
     starts = np.asarray(list(init_states), np.int64)
     start_owner, start_member = close(np.zeros(starts.size, np.int64), starts)
     if not start_member.size:
-        return Automaton.empty(names, flags)
+        return Automaton.empty(names, flags, **event_flags)
     marked = np.asarray(marked, bool)
     h0, h1, size = signature(start_owner, start_member, 1)
     # the subsets found, sorted by the first sum: the second sum, size and number beside it
@@ -255,4 +260,4 @@ def table_subsets(table: np.ndarray, init_states, silent_src, silent_dst, marked
         frontier_owner, frontier_member = remap[owner[keep]], member[keep]
     is_marked = np.concatenate(subset_marked)
     return Automaton(total, names, flags, np.concatenate(src), np.concatenate(ev),
-                     np.concatenate(dst), is_marked, 0, name=name)
+                     np.concatenate(dst), is_marked, 0, name=name, **event_flags)

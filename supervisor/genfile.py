@@ -194,6 +194,8 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
     # alphabet and flags
     events: list[str] = []
     controllable: list[bool] = []
+    observable: list[bool] = []
+    forcible: list[bool] = []
     flagged: set[int] = set()
     for token in reader.section("Alphabet"):
         if token.kind == "flags":
@@ -204,11 +206,15 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
                                    f"{token.value}: one +flags+ token per event", token)
             flagged.add(len(events) - 1)
             controllable[-1] = "C" in token.value
+            observable[-1] = "o" not in token.value
+            forcible[-1] = "F" in token.value
         elif token.kind in ("word", "string", "int"):
             if token.value in events:
                 raise reader.error(f"event {token.value!r} declared twice", token)
             events.append(token.value)
             controllable.append(False)
+            observable.append(True)
+            forcible.append(False)
         else:
             raise reader.error(f"unexpected token {token.value!r} in <Alphabet>", token)
     event_index = {e: i for i, e in enumerate(events)}
@@ -333,21 +339,24 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
         transitions = (columns[:, 0], columns[:, 1], columns[:, 2])
     labels = [str(index) if state_name[index] is None else str(state_name[index])
               for index in order]
+    flags = dict(observable=np.array(observable, bool), forcible=np.array(forcible, bool))
     if not inits:  # no initial state: the empty language
-        return Automaton.empty(events, controllable).renamed(name)
+        return Automaton.empty(events, controllable, **flags).renamed(name)
     marked = np.zeros(len(order), dtype=bool)
     marked[[position[m] for m in marks]] = True
     src, event, dst = transitions
     return Automaton(len(order), events, np.array(controllable, bool), src, event, dst,
-                     marked, position[inits[0]], state_labels=labels, name=name)
+                     marked, position[inits[0]], state_labels=labels, name=name, **flags)
 
 
 def read_gen(path: str | PathLike) -> Automaton:
     """Read a libFAUDES ``.gen`` file (Generator or System).
 
-    Controllability comes from the ``+C+`` flags of a System; the events of a plain Generator
-    are uncontrollable. States keep their names as ``state_labels`` (bare indices become their
-    decimal text). A file without an initial state gives the empty automaton.
+    Event attributes come from the flags of a System: ``C`` controllable, ``o``
+    unobservable, ``F`` forcible (``Automaton.controllable``, ``observable``, ``forcible``);
+    the events of a plain Generator are uncontrollable, observable and not forcible. States
+    keep their names as ``state_labels`` (bare indices become their decimal text). A file
+    without an initial state gives the empty automaton.
 
     Raises
     ------
@@ -494,8 +503,9 @@ def _gen_parts(automaton: Automaton) -> Iterator[str]:
                              "whitespace, quotes, # or %)")
         events.append(token)
     names = _state_names(automaton)
-    alphabet = [f"{e} +C+" if c else e
-                for e, c in zip(events, automaton.controllable.tolist())]
+    alphabet = [_with_flags(e, c, o, f) for e, c, o, f in zip(
+        events, automaton.controllable.tolist(), automaton.observable.tolist(),
+        automaton.forcible.tolist())]
     yield "\n".join(["<Generator>", f'"{automaton.name or "generator"}"', "", "<Alphabet>",
                      _rows(alphabet, 8), "</Alphabet>", "", "<States>", _rows(names, 10),
                      "</States>", "", "<TransRel>", ""])
@@ -519,7 +529,8 @@ def format_gen(automaton: Automaton) -> str:
 
 
 def write_gen(automaton: Automaton, path: str | PathLike) -> None:
-    """Write ``automaton`` as a libFAUDES System file (``+C+`` on controllable events).
+    """Write ``automaton`` as a libFAUDES System file (event flags as libFAUDES writes them:
+    ``C`` controllable, ``o`` unobservable, ``F`` forcible, e.g. ``a +Co+``).
 
     Names are written bare when they are plain symbols and in quotes otherwise (digits only,
     ``|``, ``+``, as libFAUDES does). A state whose label no token can carry (whitespace,
@@ -530,3 +541,9 @@ def write_gen(automaton: Automaton, path: str | PathLike) -> None:
     with open(path, "w", encoding="utf-8") as out:
         for part in _gen_parts(automaton):
             out.write(part)
+
+
+def _with_flags(event: str, controllable: bool, observable: bool, forcible: bool) -> str:
+    """The alphabet entry of an event: its name and its non-default flags."""
+    flags = "C" * controllable + "o" * (not observable) + "F" * forcible
+    return f"{event} +{flags}+" if flags else event

@@ -16,7 +16,8 @@ _FORMAT = "fibersct.automaton/1"
 
 
 def to_json(automaton: Automaton) -> str:
-    """A JSON document of the automaton: alphabet with controllability, states, transitions.
+    """A JSON document of the automaton: alphabet with controllability, observability and
+    forcibility, states, transitions.
 
     Transitions are ``[src, event, dst]`` index triples (events index ``events``).
 
@@ -31,6 +32,8 @@ def to_json(automaton: Automaton) -> str:
         "name": automaton.name,
         "events": list(automaton.events),
         "controllable": automaton.controllable.tolist(),
+        "observable": automaton.observable.tolist(),
+        "forcible": automaton.forcible.tolist(),
         "n_states": automaton.n_states,
         "init": automaton.init,
         "marked": np.flatnonzero(automaton.marked).tolist(),
@@ -60,7 +63,9 @@ def from_json(text: str | bytes | dict) -> Automaton:
         return Automaton(n, document["events"], document["controllable"], triples[:, 0],
                          triples[:, 1], triples[:, 2], marked, document["init"],
                          state_labels=document.get("state_labels"),
-                         name=document.get("name", ""))
+                         name=document.get("name", ""),
+                         observable=document.get("observable"),
+                         forcible=document.get("forcible"))
     except KeyError as missing:
         raise ModelError(f"automaton document lacks the key {missing}") from None
     except IndexError as error:

@@ -7,7 +7,7 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.budget import StateBudget
-from supervisor.composition import compose
+from supervisor.composition import compose, union_flags
 from supervisor.determinization import table_subsets
 from supervisor.errors import ModelError
 from supervisor.reachability import accessible, trim
@@ -88,7 +88,8 @@ def complement(automaton: Automaton) -> Automaton:
     completed = _completed(automaton, automaton.events, automaton.controllable)
     flipped = Automaton(completed.n_states, completed.events, completed.controllable,
                         completed.src, completed.event, completed.dst, ~completed.marked,
-                        completed.init, presorted=True, check=False, name=automaton.name)
+                        completed.init, presorted=True, check=False, name=automaton.name,
+                        **automaton.event_flags())
     return accessible(flipped)
 
 
@@ -109,7 +110,7 @@ def prefix_closure(automaton: Automaton) -> Automaton:
     return Automaton(trimmed.n_states, trimmed.events, trimmed.controllable, trimmed.src,
                      trimmed.event, trimmed.dst, np.ones(trimmed.n_states, dtype=bool),
                      trimmed.init, state_labels=trimmed.state_labels, presorted=True,
-                     check=False, name=trimmed.name)
+                     check=False, name=trimmed.name, **trimmed.event_flags())
 
 
 def _alphabet(*automata: Automaton) -> tuple[tuple[str, ...], np.ndarray]:
@@ -143,8 +144,9 @@ def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automato
     (3, ('a', 'b'), True)
     """
     names, flags = _alphabet(a, b)
+    attributes = union_flags([a, b], names)
     if not (a.n_states or b.n_states):
-        return Automaton.empty(names, flags)
+        return Automaton.empty(names, flags, **attributes)
     table_a, table_b = _table_over(a, names), _table_over(b, names)
     width = b.n_states + 1                       # pair code: (p + 1) · width + (q + 1)
     start = (a.init + 1 if a.n_states else 0) * width + (b.init + 1 if b.n_states else 0)
@@ -179,7 +181,7 @@ def union(a: Automaton, b: Automaton, max_states: int | None = None) -> Automato
     state_dst = number_of_seen[np.searchsorted(seen, np.concatenate(dst))]
     return Automaton(seen.size, names, flags, np.concatenate(src), np.concatenate(event),
                      state_dst, _pair_marked(codes_in_order, width, a.marked, b.marked), 0,
-                     presorted=True)
+                     presorted=True, **attributes)
 
 
 def _table_over(automaton: Automaton, names: tuple[str, ...]) -> np.ndarray:
@@ -210,15 +212,16 @@ def concatenation(a: Automaton, b: Automaton, max_states: int | None = None) -> 
     (3, ['a', 'b'])
     """
     names, flags = _alphabet(a, b)
+    attributes = union_flags([a, b], names)
     if not (a.n_states and b.n_states):
-        return Automaton.empty(names, flags)
+        return Automaton.empty(names, flags, **attributes)
     table = np.vstack([_table_over(a, names), _shifted(_table_over(b, names), a.n_states)])
     marked_a = np.flatnonzero(a.marked)
     marked = np.concatenate([np.zeros(a.n_states, bool), b.marked])
     with StateBudget("concatenation", max_states) as budget:
         return table_subsets(table, [a.init], marked_a, np.full(marked_a.size,
                                                                 a.n_states + b.init),
-                             marked, names, flags, budget)
+                             marked, names, flags, budget, event_flags=attributes)
 
 
 def _shifted(table: np.ndarray, offset: int) -> np.ndarray:
@@ -241,11 +244,12 @@ def kleene_star(automaton: Automaton, max_states: int | None = None) -> Automato
     names, flags = automaton.events, automaton.controllable
     if not automaton.n_states:
         return Automaton(1, names, flags, np.zeros(0, np.int64), np.zeros(0, np.int64),
-                         np.zeros(0, np.int64), np.array([True]), 0)
+                         np.zeros(0, np.int64), np.array([True]), 0, **automaton.event_flags())
     new = automaton.n_states
     table = np.vstack([_table_over(automaton, names), np.full((1, len(names)), -1)])
     marked_states = np.flatnonzero(automaton.marked)
     with StateBudget("kleene_star", max_states) as budget:
         return table_subsets(table, [new], np.r_[new, marked_states],
                              np.r_[automaton.init, np.full(marked_states.size, new)],
-                             np.concatenate([automaton.marked, [True]]), names, flags, budget)
+                             np.concatenate([automaton.marked, [True]]), names, flags, budget,
+                             event_flags=automaton.event_flags())

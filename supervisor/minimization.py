@@ -193,7 +193,8 @@ def minimize(automaton: Automaton) -> Automaton:
         return Automaton(reachable.n_states, reachable.events, reachable.controllable,
                          reachable.src, reachable.event, reachable.dst, reachable.marked,
                          reachable.init, state_labels=reachable.state_labels,
-                         name=reachable.name, presorted=True, check=False)
+                         name=reachable.name, presorted=True, check=False,
+                         **reachable.event_flags())
     representative = np.full(n_blocks, reachable.n_states, dtype=np.int64)
     np.minimum.at(representative, block_of, np.arange(reachable.n_states))
     # renumber blocks by their representative so that the result is canonical
@@ -207,4 +208,4 @@ def minimize(automaton: Automaton) -> Automaton:
     return Automaton(
         n_blocks, reachable.events, reachable.controllable, block_of[reachable.src[keep]],
         reachable.event[keep], block_of[reachable.dst[keep]], reachable.marked[representative],
-        block_of[reachable.init], name=reachable.name)
+        block_of[reachable.init], name=reachable.name, **reachable.event_flags())

@@ -47,7 +47,7 @@ def project(automaton: Automaton, events: Iterable[str],
     names = tuple(automaton.events[i] for i in kept)
     flags = automaton.controllable[kept]
     if automaton.n_states == 0:
-        return Automaton.empty(names, flags)
+        return Automaton.empty(names, flags, **automaton.event_flags(kept))
     new_index = np.full(len(automaton.events), -1, dtype=np.int64)
     new_index[kept] = np.arange(len(kept))
     observable = new_index[automaton.event] >= 0
@@ -56,4 +56,4 @@ def project(automaton: Automaton, events: Iterable[str],
                            np.where(observable, new_index[automaton.event], -1), automaton.dst)
     with StateBudget("project", max_states) as budget:
         return subsets([automaton.init], moves, silent, automaton.marked, names, flags,
-                       budget, automaton.name)
+                       budget, automaton.name, event_flags=automaton.event_flags(kept))
