@@ -22,6 +22,7 @@ from supervisor.languages import (
     union,
 )
 from supervisor.minimization import minimize
+from supervisor.observation import is_normal, observable_events
 from supervisor.projection import project
 from supervisor.reachability import accessible, coaccessible, trim
 from supervisor.synthesis import is_controllable, is_nonblocking, supcon
@@ -30,7 +31,8 @@ __all__ = [
     "Automaton", "accessible", "coaccessible", "trim", "sync", "product", "supcon",
     "is_controllable", "is_nonblocking", "minimize", "language_equal", "language_included",
     "project", "complement", "prefix_closure", "union", "concatenation", "kleene_star",
-    "determinize", "isomorphic", "isomorphism_map", "read_gen", "write_gen", "to_json",
+    "determinize", "isomorphic", "isomorphism_map", "is_normal", "observable_events",
+    "read_gen", "write_gen", "to_json",
     "from_json",
     "to_dot",
     "ModelError", "StateLimitError", "FormatError", "SupervisorError",

@@ -47,28 +47,20 @@ def union_alphabet(components: Sequence[Automaton]) -> tuple[tuple[str, ...], np
 
 
 def union_flags(components: Sequence[Automaton], events: Sequence[str]) -> dict[str, Any]:
-    """The observable and forcible flags of ``events`` in the components that have them, as
-    keyword arguments of :class:`Automaton`.
-
-    Raises ``ModelError`` when two components disagree on an event's flag.
+    """The observable and forcible flags of ``events`` in a composition, as keyword arguments
+    of :class:`Automaton`: an event is unobservable, or forcible, when any component that has
+    it says so. A plain automaton (every event observable, none forcible, the defaults) thus
+    leaves a plant's attributes as they are, as a libFAUDES Generator does beside a System.
     """
     where = {e: i for i, e in enumerate(events)}
-    flags: dict[str, np.ndarray] = {}
-    for name in ("observable", "forcible"):
-        value = np.zeros(len(events), dtype=bool)
-        seen = np.full(len(events), -1)
-        for k, a in enumerate(components):
-            for e, f in zip(a.events, getattr(a, name).tolist()):
-                i = where.get(e)
-                if i is None:
-                    continue
-                if seen[i] >= 0 and value[i] != f:
-                    raise ModelError(f"event {e!r} is {'' if value[i] else 'not '}{name} in "
-                                     f"component {seen[i]} but {'' if f else 'not '}{name} in "
-                                     f"component {k} ({a.name or 'unnamed'})")
-                value[i], seen[i] = f, k
-        flags[name] = value
-    return flags
+    observable = np.ones(len(events), dtype=bool)
+    forcible = np.zeros(len(events), dtype=bool)
+    for a in components:
+        index = np.array([where.get(e, -1) for e in a.events], dtype=np.int64)
+        inside = index >= 0
+        observable[index[inside]] &= a.observable[inside]
+        forcible[index[inside]] |= a.forcible[inside]
+    return dict(observable=observable, forcible=forcible)
 
 
 @dataclass(frozen=True)

@@ -339,7 +339,8 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
         transitions = (columns[:, 0], columns[:, 1], columns[:, 2])
     labels = [str(index) if state_name[index] is None else str(state_name[index])
               for index in order]
-    flags = dict(observable=np.array(observable, bool), forcible=np.array(forcible, bool))
+    flags: dict[str, Any] = dict(observable=np.array(observable, bool),
+                                 forcible=np.array(forcible, bool))
     if not inits:  # no initial state: the empty language
         return Automaton.empty(events, controllable, **flags).renamed(name)
     marked = np.zeros(len(order), dtype=bool)

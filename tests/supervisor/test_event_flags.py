@@ -3,13 +3,11 @@ through libFAUDES files (differentially: the peer writes, we read, and back) and
 operations."""
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from supervisor import (
     Automaton,
-    ModelError,
     from_json,
     minimize,
     project,
@@ -91,18 +89,19 @@ def test_operations_and_json_keep_the_flags(a):
     assert flags(project(a, kept)) == {e: expected[e] for e in kept}
 
 
-def test_composition_merges_the_flags_and_names_a_disagreement():
+def test_composition_takes_each_event_s_attributes_from_the_components_that_set_them():
+    """Unobservable or forcible where any component says so: a plain automaton (the
+    defaults) leaves the plant's attributes as they are, as libFAUDES's Generator does."""
     a = Automaton.from_transitions([(0, "a", 1), (1, "b", 0)], 0, [0], ["a"])
     b = Automaton.from_transitions([(0, "b", 1), (1, "c", 0)], 0, [0])
     a = Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst, a.marked,
                   a.init, observable=[True, False])          # b unobservable
     b2 = Automaton(b.n_states, b.events, b.controllable, b.src, b.event, b.dst, b.marked,
-                   b.init, observable=[False, True], forcible=[False, True])
+                   b.init, forcible=[False, True])
     product = sync(a, b2)
     assert dict(zip(product.events, product.observable.tolist())) == {"a": True, "b": False,
                                                                       "c": True}
-    assert dict(zip(product.events, product.forcible.tolist()))["c"]
+    assert dict(zip(product.events, product.forcible.tolist())) == {"a": False, "b": False,
+                                                                    "c": True}
     assert np.array_equal(supcon(a, a).observable, a.observable)
-    with pytest.raises(ModelError, match="event 'b' is not observable in component 0 but "
-                                         "observable in component 1"):
-        sync(a, b)                                           # b observable there
+    assert sync(a, b).observable.tolist() == [True, False, True]   # b plain: a's flag
