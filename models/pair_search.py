@@ -29,7 +29,7 @@ from scipy.sparse.csgraph import dijkstra
 from models.automata import sweep_samples
 from models.cspace import cell_margin_mm, clear_of, grid_graph
 from models.focal_plane import FocalPlane
-from models.geometry import clearance, move_seconds
+from models.geometry import capsule_hull, clearance, move_seconds
 from models.sweep import SWEEP_TOLERANCE_MM, comes_below, step_displacement_mm, swept_clearance
 
 __all__ = ["PAIR_STEP_DEG", "pair_path_among_still"]
@@ -52,6 +52,20 @@ _MOVES = np.array([m for m in itertools.product((-1, 0, 1), repeat=4) if any(m)]
 """Moves of a node: each joint of each positioner one cell either way or still."""
 
 
+def _clear_of_one(focal_plane, p: int, grid: np.ndarray, q: int, pose_q, margin_mm: float,
+                  shape) -> np.ndarray:
+    """The cells of ``p``'s grid clear of neighbour ``q`` standing at ``pose_q``, remembered
+    per focal plane: the searches of one placement ask for the same neighbours again."""
+    key = ("cells", p, q, np.asarray(pose_q, float).tobytes(), grid.shape, margin_mm)
+    known = _SEARCHED.setdefault(focal_plane, {})
+    if key not in known:
+        if len(known) >= _MAX_REMEMBERED:
+            known.clear()
+        known[key] = clear_of(focal_plane, p, grid, np.array([q]), np.asarray([pose_q], float),
+                              margin_mm).reshape(shape)
+    return known[key]
+
+
 class _Grid:
     """One positioner's grid: its joint values, and which cells keep the margin from its
     still neighbours (the pair's other member excluded)."""
@@ -68,8 +82,10 @@ class _Grid:
         self.other_poses = np.asarray(poses, dtype=float)[self.others]
         self.grid = np.stack(np.meshgrid(self.alphas, self.betas, indexing="ij"),
                              axis=-1).reshape(-1, 2)
-        self.free = clear_of(focal_plane, p, self.grid, self.others, self.other_poses,
-                             self.margin_mm).reshape(self.shape)
+        self.free = np.ones(self.shape, dtype=bool)
+        for q, pose_q in zip(self.others.tolist(), self.other_poses):
+            self.free &= _clear_of_one(focal_plane, p, self.grid, q, pose_q, self.margin_mm,
+                                       self.shape)
         self.spec = focal_plane.spec
 
     def times_to(self, cell) -> np.ndarray:
@@ -150,8 +166,15 @@ def _search(focal_plane, p, q, starts, goals, poses, step_deg):
     shape = np.array([*gp.shape, *gq.shape])
     came: dict = {start: None}
     cost = {start: 0.0}
-    gap = {start: float(clearance(spec, centers[p], gp.pose(cell_p), centers[q],
-                                  gq.pose(cell_q)))}
+    # the pair's own clearance by the capsule hull of an avoidance-zone envelope: it covers
+    # every zone (conservative) and costs a fraction of the zone kernel, which the many
+    # edges of a search cannot afford (a failed MOONS search took 30 s with zones)
+    pair_spec = capsule_hull(spec)
+
+    def pair_gap(pose_p, pose_q) -> np.ndarray:
+        return np.atleast_1d(clearance(pair_spec, centers[p], pose_p, centers[q], pose_q))
+
+    gap = {start: float(pair_gap(gp.pose(cell_p), gq.pose(cell_q))[0])}
     frontier = [(_GREED * estimate(start)[0], estimate(start)[1], 0.0, start)]
     for _ in range(MAX_EXPANSIONS):
         if not frontier:
@@ -171,8 +194,8 @@ def _search(focal_plane, p, q, starts, goals, poses, step_deg):
         here_p, here_q = gp.pose(node[:2]), gq.pose(node[2:])
         pose_p = np.column_stack([gp.alphas[nxt[:, 0]], gp.betas[nxt[:, 1]]])
         pose_q = np.column_stack([gq.alphas[nxt[:, 2]], gq.betas[nxt[:, 3]]])
-        ends = clearance(spec, centers[p], pose_p, centers[q], pose_q)
-        ok = _edges_clear(spec, centers[[p, q]], (here_p, pose_p), (here_q, pose_q),
+        ends = pair_gap(pose_p, pose_q)
+        ok = _edges_clear(pair_spec, centers[[p, q]], (here_p, pose_p), (here_q, pose_q),
                           gap[node], ends, d_c)
         steps = np.maximum(move_seconds(spec, here_p, pose_p),
                            move_seconds(spec, here_q, pose_q))
