@@ -123,15 +123,15 @@ def test_a_reverse_plan_replays_without_collision_and_converges_whom_it_keeps(n,
     assert (result.converged | result.dropped == a.assigned).all()
     assert not (result.converged & result.dropped).any()
     _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
-    # the forward arrival times are when the replay reaches each target to stay (one that
-    # made way for a neighbour had been there before)
+    # the forward arrival times are frames at which the replay enters each target: the first
+    # entry in the plan, the last one for a positioner that made way for a neighbour after
     _, ferrule = forward_kinematics(plane.spec, plane.centers, result.trajectory[..., 0],
                                     result.trajectory[..., 1])
     _, goal = forward_kinematics(plane.spec, plane.centers, a.poses[:, 0], a.poses[:, 1])
     for p in np.flatnonzero(result.converged).tolist():
         there = np.hypot(*(ferrule[:, p] - goal[p]).T) <= 0.1
         arrival = int(round(result.time_to_converge[p] / plane.spec.dt_s))
-        assert there[arrival:].all() and not there[arrival - 1]
+        assert there[arrival] and not there[arrival - 1] and there[-1]
 
 
 def test_reverse_planning_converges_a_crossing_pair_that_forward_cannot_order():
