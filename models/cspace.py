@@ -22,7 +22,8 @@ from models.automata import max_displacement_mm, sweep_samples
 from models.focal_plane import FocalPlane
 from models.geometry import arm_segments, move_seconds, segments_clear
 
-__all__ = ["DEFAULT_STEP_DEG", "cell_margin_mm", "clear_of", "grid_graph", "path_among_still"]
+__all__ = ["DEFAULT_STEP_DEG", "cell_margin_mm", "clear_of", "corner_cells", "grid_graph",
+           "joint_grid", "path_among_still"]
 
 DEFAULT_STEP_DEG = 2.0
 """Grid cell of the joint-space search (degrees in both joints)."""
@@ -79,11 +80,7 @@ def path_among_still(focal_plane: FocalPlane, p: int, start, goal, poses,
         return np.array([start, goal])
     if _segment_clear(focal_plane, p, start, goal, others, other_poses):
         return np.array([start, goal])
-    (a0, a1), (b0, b1) = focal_plane.joint_limits[p].tolist()
-    alphas = np.linspace(a0, a1, max(2, math.ceil((a1 - a0) / step_deg) + 1))
-    betas = np.linspace(b0, b1, max(2, math.ceil((b1 - b0) / step_deg) + 1))
-    grid = np.stack(np.meshgrid(alphas, betas, indexing="ij"), axis=-1).reshape(-1, 2)
-    step = max(alphas[1] - alphas[0], betas[1] - betas[0])
+    alphas, betas, grid, step = joint_grid(focal_plane, p, step_deg)
     free = clear_of(focal_plane, p, grid, others, other_poses, cell_margin_mm(spec, step))
     entries = _joins(focal_plane, p, start, grid, free, alphas, betas, others, other_poses)
     exits = _joins(focal_plane, p, goal, grid, free, alphas, betas, others, other_poses)
@@ -103,17 +100,31 @@ def path_among_still(focal_plane: FocalPlane, p: int, start, goal, poses,
     return _simplify(np.vstack([start, grid[cells], goal]))
 
 
-def _joins(focal_plane, p, pose, grid, free, alphas, betas, others, other_poses) -> list:
-    """The free grid cells around ``pose`` that a straight clear move joins it to."""
+def joint_grid(focal_plane: FocalPlane, p: int, step_deg: float):
+    """Positioner ``p``'s joint grid over its limits, cells at most ``step_deg`` wide:
+    ``(alphas, betas, grid, step)`` with ``grid`` the ``(alphas × betas, 2)`` poses (alpha
+    major) and ``step`` the wider cell side."""
+    (a0, a1), (b0, b1) = focal_plane.joint_limits[p].tolist()
+    alphas = np.linspace(a0, a1, max(2, math.ceil((a1 - a0) / step_deg) + 1))
+    betas = np.linspace(b0, b1, max(2, math.ceil((b1 - b0) / step_deg) + 1))
+    grid = np.stack(np.meshgrid(alphas, betas, indexing="ij"), axis=-1).reshape(-1, 2)
+    return alphas, betas, grid, max(alphas[1] - alphas[0], betas[1] - betas[0])
+
+
+def corner_cells(alphas: np.ndarray, betas: np.ndarray, pose) -> list[tuple[int, int]]:
+    """The ``(alpha, beta)`` indices of the four grid corners around ``pose``."""
     ia = int(np.clip(np.searchsorted(alphas, pose[0]), 1, alphas.size - 1))
     ib = int(np.clip(np.searchsorted(betas, pose[1]), 1, betas.size - 1))
+    return [(a, b) for a in (ia - 1, ia) for b in (ib - 1, ib)]
+
+
+def _joins(focal_plane, p, pose, grid, free, alphas, betas, others, other_poses) -> list:
+    """The free grid cells around ``pose`` that a straight clear move joins it to."""
     found = []
-    for da in (ia - 1, ia):
-        for db in (ib - 1, ib):
-            cell = da * betas.size + db
-            if free[cell] and _segment_clear(focal_plane, p, pose, grid[cell], others,
-                                             other_poses):
-                found.append(cell)
+    for da, db in corner_cells(alphas, betas, pose):
+        cell = da * betas.size + db
+        if free[cell] and _segment_clear(focal_plane, p, pose, grid[cell], others, other_poses):
+            found.append(cell)
     return found
 
 

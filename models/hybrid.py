@@ -270,7 +270,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         collisions=len(run.collision_pairs), collision_pairs=run.collision_pairs,
         steps=run.steps, time_s=run.time_s, final_poses=final_poses, trajectory=trajectory,
         dropped=dropped, rounds=rounds, placed=placed, blocked=blocked,
-        held=held if direction == "reverse" else None,
+        held=held,
         fibre_error_mm=fibre_error)
 
 
@@ -294,14 +294,13 @@ def _play_placement(focal_plane, placement, start_s, poses, target, dt, toleranc
                                            np.interp(times, k[:, 0], k[:, 2])])
             _, ferrule = forward_kinematics(spec, centers[p], stage[:, p, 0], stage[:, p, 1])
             _, goal = forward_kinematics(spec, centers[p], target[p, 0], target[p, 1])
+            stage[-1, p] = k[-1, 1:]
             away = np.flatnonzero(np.hypot(*(ferrule - goal).T) > tolerance_mm)
             if np.abs(k[-1, 1:] - target[p]).max() > 1e-9 or \
                     (not away.size and np.isfinite(time_to_converge[p])):
                 continue         # back home after making way, or there all along
             # from when it stays there: a neighbour that made way had been there before
             time_to_converge[p] = t0 + ((int(away[-1]) + 1) if away.size else 0) * dt + dt
-        for p in members:
-            stage[-1, p] = knots[p][-1, 1:]
         if record:
             frames.extend(stage)
         poses[members] = stage[-1, members]

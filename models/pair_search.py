@@ -12,7 +12,9 @@ only with a clearance margin of the most its arms move within half a cell
 of them. Between the two, an edge (both moving linearly for the same time) is accepted when
 the certified continuous-time bound of :func:`models.sweep.swept_clearance` stays above the
 collision distance: cheaply, from the clearances at its two nodes and the arms'
-displacements, and refined only for the tight edges. The ends join the grid by straight
+displacements, and refined only for the tight edges. For an avoidance-zone envelope the
+pair's own clearance is that of its capsule hull (:func:`models.geometry.capsule_hull`),
+which covers every zone. The ends join the grid by straight
 moves, one positioner at a time, checked densely.
 """
 
@@ -20,14 +22,13 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import math
 import weakref
 
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from models.automata import sweep_samples
-from models.cspace import cell_margin_mm, clear_of, grid_graph
+from models.cspace import cell_margin_mm, clear_of, corner_cells, grid_graph, joint_grid
 from models.focal_plane import FocalPlane
 from models.geometry import capsule_hull, clearance, move_seconds
 from models.sweep import SWEEP_TOLERANCE_MM, comes_below, step_displacement_mm, swept_clearance
@@ -52,18 +53,32 @@ _MOVES = np.array([m for m in itertools.product((-1, 0, 1), repeat=4) if any(m)]
 """Moves of a node: each joint of each positioner one cell either way or still."""
 
 
+_REMEMBERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Searches and cell masks made, per focal plane: the rounds of a reverse plan and the
+searches of one placement ask for the same ones again."""
+
+_MAX_REMEMBERED = 256
+
+
+def _remembered(focal_plane: FocalPlane, key, compute):
+    """``compute()`` for ``key`` of ``focal_plane``, made once (at most
+    :data:`_MAX_REMEMBERED` kept per plane)."""
+    known = _REMEMBERED.setdefault(focal_plane, {})
+    if key not in known:
+        if len(known) >= _MAX_REMEMBERED:
+            known.clear()
+        known[key] = compute()
+    return known[key]
+
+
 def _clear_of_one(focal_plane, p: int, grid: np.ndarray, q: int, pose_q, margin_mm: float,
                   shape) -> np.ndarray:
     """The cells of ``p``'s grid clear of neighbour ``q`` standing at ``pose_q``, remembered
     per focal plane: the searches of one placement ask for the same neighbours again."""
     key = ("cells", p, q, np.asarray(pose_q, float).tobytes(), grid.shape, margin_mm)
-    known = _SEARCHED.setdefault(focal_plane, {})
-    if key not in known:
-        if len(known) >= _MAX_REMEMBERED:
-            known.clear()
-        known[key] = clear_of(focal_plane, p, grid, np.array([q]), np.asarray([pose_q], float),
-                              margin_mm).reshape(shape)
-    return known[key]
+    return _remembered(focal_plane, key, lambda: clear_of(
+        focal_plane, p, grid, np.array([q]), np.asarray([pose_q], float),
+        margin_mm).reshape(shape))
 
 
 class _Grid:
@@ -71,17 +86,12 @@ class _Grid:
     still neighbours (the pair's other member excluded)."""
 
     def __init__(self, focal_plane: FocalPlane, p: int, partner: int, poses, step_deg: float):
-        (a0, a1), (b0, b1) = focal_plane.joint_limits[p].tolist()
-        self.alphas = np.linspace(a0, a1, max(2, math.ceil((a1 - a0) / step_deg) + 1))
-        self.betas = np.linspace(b0, b1, max(2, math.ceil((b1 - b0) / step_deg) + 1))
+        self.alphas, self.betas, self.grid, step = joint_grid(focal_plane, p, step_deg)
         self.shape = (self.alphas.size, self.betas.size)
-        step = max(self.alphas[1] - self.alphas[0], self.betas[1] - self.betas[0])
         self.margin_mm = cell_margin_mm(focal_plane.spec, step)
         self.others = np.array([q for q in focal_plane.neighbours_of(p).tolist()
                                 if q != partner], dtype=np.int64)
         self.other_poses = np.asarray(poses, dtype=float)[self.others]
-        self.grid = np.stack(np.meshgrid(self.alphas, self.betas, indexing="ij"),
-                             axis=-1).reshape(-1, 2)
         self.free = np.ones(self.shape, dtype=bool)
         for q, pose_q in zip(self.others.tolist(), self.other_poses):
             self.free &= _clear_of_one(focal_plane, p, self.grid, q, pose_q, self.margin_mm,
@@ -101,9 +111,7 @@ class _Grid:
 
     def near(self, pose) -> list[tuple[int, int]]:
         """The free cells at the corners of the grid square holding ``pose``."""
-        ia = int(np.clip(np.searchsorted(self.alphas, pose[0]), 1, self.shape[0] - 1))
-        ib = int(np.clip(np.searchsorted(self.betas, pose[1]), 1, self.shape[1] - 1))
-        return [(a, b) for a in (ia - 1, ia) for b in (ib - 1, ib) if self.free[a, b]]
+        return [c for c in corner_cells(self.alphas, self.betas, pose) if self.free[c]]
 
 
 def pair_path_among_still(focal_plane: FocalPlane, p: int, q: int, starts, goals, poses,
@@ -129,18 +137,8 @@ def pair_path_among_still(focal_plane: FocalPlane, p: int, q: int, starts, goals
     poses = np.asarray(poses, dtype=float)
     around = np.union1d(focal_plane.neighbours_of(p), focal_plane.neighbours_of(q))
     key = (p, q, starts.tobytes(), goals.tobytes(), poses[around].tobytes(), step_deg)
-    known = _SEARCHED.setdefault(focal_plane, {})
-    if key not in known:
-        if len(known) >= _MAX_REMEMBERED:
-            known.clear()
-        known[key] = _search(focal_plane, p, q, starts, goals, poses, step_deg)
-    return known[key]
-
-
-_SEARCHED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-"""Searches made, per focal plane: the rounds of a reverse plan ask the same ones again."""
-
-_MAX_REMEMBERED = 256
+    return _remembered(focal_plane, key,
+                       lambda: _search(focal_plane, p, q, starts, goals, poses, step_deg))
 
 
 def _search(focal_plane, p, q, starts, goals, poses, step_deg):

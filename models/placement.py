@@ -171,11 +171,17 @@ def _blockers(focal_plane, p: int, target, still, remaining: set) -> list[int]:
     if not found:
         for route in default_routes(still[p], target[p]):
             for a, b in zip(route[:-1], route[1:]):
-                poses = sweep_samples(spec, a, b, _BLOCKER_STEP_MM)
-                for q in around.tolist():
-                    if collides(spec, centers[p], poses, centers[q], still[q]).any():
-                        found.add(q)
+                found.update(_in_the_way(focal_plane, p, a, b, around, still))
     return sorted(found)
+
+
+def _in_the_way(focal_plane, p: int, a, b, candidates, still) -> list[int]:
+    """The ``candidates`` whose still poses ``p`` runs into moving straight from ``a`` to
+    ``b`` (sampled every :data:`_BLOCKER_STEP_MM`)."""
+    spec, centers = focal_plane.spec, focal_plane.centers
+    poses = sweep_samples(spec, a, b, _BLOCKER_STEP_MM)
+    return [q for q in candidates
+            if collides(spec, centers[p], poses, centers[q], still[q]).any()]
 
 
 def _attempts(focal_plane, group, target, still):
@@ -213,14 +219,13 @@ def _partners(focal_plane, p: int, waiting: list, target, still):
     """Who may move with ``p``: a waiting neighbour, to its own target; then a placed
     neighbour in its way (whose still pose collides with ``p``'s target or its straight
     line), out and back to where it stands."""
-    for q in focal_plane.neighbours_of(p).tolist():
+    around = focal_plane.neighbours_of(p).tolist()
+    for q in around:
         if q in waiting:
             yield q, target[q]
-    line = sweep_samples(focal_plane.spec, still[p], target[p], _BLOCKER_STEP_MM)
-    for q in focal_plane.neighbours_of(p).tolist():
-        if q not in waiting and collides(focal_plane.spec, focal_plane.centers[p], line,
-                                         focal_plane.centers[q], still[q]).any():
-            yield q, still[q]
+    placed = [q for q in around if q not in waiting]
+    for q in _in_the_way(focal_plane, p, still[p], target[p], placed, still):
+        yield q, still[q]
 
 
 def _pair_knots(spec, p: int, q: int, path: np.ndarray) -> dict:
