@@ -152,6 +152,38 @@ class PositionerAutomaton:
         return out
 
     @cached_property
+    def twin(self) -> np.ndarray | None:
+        """For each moving state, the moving state that undoes it: from its end back to its
+        start over the same region (``-1`` for waypoint states); None when the automaton is
+        not made of two-phase moves that can all be undone this way.
+
+        Two-phase moves: every controllable transition starts a move at its waypoint (enters
+        a moving state that leaves from there), and every moving state has one transition,
+        uncontrollable, to the end of its move. The path, grid and routes models are made so
+        (:func:`models.coordination.coordination_supervisor` relies on it, and checks it
+        here).
+        """
+        a, move = self.automaton, self.move_of_state
+        moving = move[:, 0] >= 0
+        starts = ~moving[a.src]
+        if not (np.array_equal(a.controllable[a.event], starts)
+                and np.array_equal(np.bincount(a.src[~starts], minlength=a.n_states) == 1,
+                                   moving)
+                and np.array_equal(a.dst[~starts], move[a.src[~starts], 1])
+                and moving[a.dst[starts]].all()
+                and np.array_equal(move[a.dst[starts], 0], a.src[starts])):
+            return None
+        entered = {(int(move[m, 0]), int(move[m, 1]), int(self.state_region[m])): int(m)
+                   for m in a.dst[starts].tolist()}
+        twin = np.full(a.n_states, -1, dtype=np.int64)
+        for m in np.flatnonzero(moving).tolist():
+            back = entered.get((int(move[m, 1]), int(move[m, 0]), int(self.state_region[m])))
+            if back is None:
+                return None
+            twin[m] = back
+        return twin
+
+    @cached_property
     def region_parts(self) -> tuple[np.ndarray, np.ndarray]:
         """The capsules of :attr:`region_capsules` as shapely polygons (for drawing and the
         independent checks) with their region labels. The polygons are kept apart, not

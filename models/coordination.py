@@ -331,7 +331,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                 if use == "symbolic":
                     sup = _symbolic(group, plants, specs, exclusions, pair_masks,
                                     [i for i in group if i in obstacle_specs], max_nodes,
-                                    order)
+                                    order, reversible=not specs and _undoable(
+                                        [automata[i] for i in group], exclusions))
                 else:
                     sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
             except (StateLimitError, NodeLimitError) as error:
@@ -384,9 +385,37 @@ def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[str]:
     return reasons
 
 
-def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes, order):
+def _undoable(automata: list[PositionerAutomaton], exclusions) -> bool:
+    """Whether the positioners' moves can all be undone and no arrival enters a collision,
+    so that the supervisor of their component is its reachable part (when it holds the
+    targets): :func:`~supervisor.symbolic.symbolic_supcon`'s ``reversible`` promise.
+
+    (a) Every move has a twin over the same region (:attr:`PositionerAutomaton.twin`),
+    excluding the same states of every neighbour. Then from a reachable state the
+    positioners can first arrive where they move to, and then replay the path that led
+    there backwards, each move by its twin: every state of that replay excludes what a
+    state of the path excluded, so it is allowed, and it ends at home. (b) A moving state
+    excludes at least what its end excludes: an arrival (the only uncontrollable event)
+    never enters an excluded pair, and (a)'s arrivals are allowed.
+    """
+    twins = [a.twin for a in automata]
+    if any(t is None for t in twins):
+        return False
+    for k, l, forbidden in exclusions:
+        for side, mask in ((k, forbidden), (l, forbidden.T)):
+            a, twin = automata[side], twins[side]
+            moving = np.flatnonzero(twin >= 0)
+            ends = a.move_of_state[moving, 1]
+            if not (np.array_equal(mask[moving], mask[twin[moving]])
+                    and not (mask[ends] & ~mask[moving]).any()):
+                return False
+    return True
+
+
+def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes, order,
+              reversible=False):
     """The symbolic supervisor of one component: positioners in the chosen order, each
-    obstacle spec right after its positioner."""
+    obstacle spec right after its positioner; ``reversible``: see :func:`_undoable`."""
     position = {i: x for x, i in enumerate(group)}
     edges = [(i, j) for i, j in pair_masks if i in position]
     if order == "bfs":
@@ -405,7 +434,7 @@ def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes
         if i in spec_index:
             order.append(spec_index[i])
     return symbolic_supcon(plants, specs, order=order, exclusions=exclusions,
-                           max_nodes=max_nodes)
+                           max_nodes=max_nodes, reversible=reversible)
 
 
 @dataclass

@@ -18,6 +18,8 @@ this module, not by CUDD's floating-point count).
 
 from __future__ import annotations
 
+import os
+import tempfile
 import time
 from collections import defaultdict
 from collections.abc import Sequence
@@ -31,7 +33,7 @@ from supervisor.errors import StateLimitError
 from supervisor.synthesis import synthesis_inputs
 
 __all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
-           "require_cudd", "symbolic_supcon"]
+           "require_cudd", "symbolic_reachable", "symbolic_supcon"]
 
 _INSTALL = ("symbolic synthesis needs the CUDD bindings of the dd package: "
             "pip install dd (the wheels include dd.cudd)")
@@ -165,10 +167,11 @@ class _Encoding:
 class _Group:
     """Events that touch the same components: their relation, for images and preimages."""
 
-    def __init__(self, components, relation, uncontrollable_relation):
+    def __init__(self, components, relation, uncontrollable_relation, events):
         self.components = components
         self.relation = relation
         self.uncontrollable = uncontrollable_relation
+        self.events = events
 
 
 class _Problem:
@@ -191,44 +194,57 @@ class _Problem:
 
 def count_assignments(bdd, u, names: Sequence[str]) -> int:
     """The exact number of assignments to ``names`` that satisfy ``u`` (whose support must lie
-    within ``names``), as a Python integer."""
+    within ``names``), as a Python integer.
+
+    CUDD writes the BDD's nodes out (its DDDMP text format: each node's variable and its two
+    children, a negative child complemented), and the counts are computed level by level
+    from the bottom on arrays of Python integers."""
     levels = sorted(bdd.level_of_var(n) for n in names)
-    position = {level: x for x, level in enumerate(levels)}
     total = len(levels)
-    true, false = bdd.true, bdd.false
-    if u == true:
+    if u == bdd.true:
         return 1 << total
-    if u == false:
+    if u == bdd.false:
         return 0
-    memo: dict[int, int] = {}
+    variable, high, low, root = _node_table(bdd, u)
+    position = {level: x for x, level in enumerate(levels)}
+    where = np.array([total] + [position[bdd.level_of_var(v)] for v in variable[1:]],
+                     dtype=np.int64)            # node 1 is the constant true
+    count = np.empty(where.size + 1, dtype=object)
+    count[1] = 1
+    full = np.array([1 << (total - q) for q in range(total + 1)], dtype=object)
 
-    def rank(node) -> int:  # how many counted variables lie above a node
-        return total if node == true or node == false else position[node.level]
+    def value(child, above):   # what a child edge contributes to nodes at ``above``
+        node = np.abs(child)
+        at = where[node - 1]
+        got = np.where(child < 0, full[at] - count[node], count[node])
+        return got << (at - above - 1)
 
-    def children(node):
-        low, high = node.low, node.high
-        return (~low, ~high) if node.negated else (low, high)
+    by_position = np.argsort(-where[1:], kind="stable") + 2     # node ids, deepest first
+    bounds = np.flatnonzero(np.diff(where[by_position - 1])) + 1
+    for ids in np.split(by_position, bounds):
+        above = where[ids[0] - 1]
+        count[ids] = value(high[ids - 1], above) + value(low[ids - 1], above)
+    node = abs(root)
+    at = int(where[node - 1])
+    return int(full[at] - count[node] if root < 0 else count[node]) << at
 
-    stack = [u]
-    while stack:
-        node = stack[-1]
-        key = int(node)
-        if key in memo:
-            stack.pop()
-            continue
-        pending = [c for c in children(node)
-                   if c != true and c != false and int(c) not in memo]
-        if pending:
-            stack.extend(pending)
-            continue
-        stack.pop()
-        here = position[node.level]
-        count = 0
-        for child in children(node):
-            value = 1 if child == true else 0 if child == false else memo[int(child)]
-            count += value << (rank(child) - here - 1)
-        memo[key] = count
-    return memo[int(u)] << rank(u)
+
+def _node_table(bdd, u):
+    """The nodes of ``u`` as written by CUDD: per node (ids from 1, children first) its
+    variable name and its then and else children (negative: complemented), and the root."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "u.dddmp")
+        bdd.dump(path, [u], filetype="dddmp")
+        with open(path) as stream:
+            text = stream.read()
+    header, _, body = text.partition("\n.nodes\n")
+    root = int(header.rsplit(".rootids", 1)[1].split()[0])
+    words = body.rsplit(".end", 1)[0].split()
+    ids = np.array(words[0::5], dtype=np.int64)
+    if not np.array_equal(ids, np.arange(1, ids.size + 1)):
+        raise RuntimeError("unexpected node numbering in CUDD's DDDMP output")
+    return (words[1::5], np.array(words[3::5], dtype=np.int64),
+            np.array(words[4::5], dtype=np.int64), root)
 
 
 class SymbolicSupervisor:
@@ -264,18 +280,25 @@ class SymbolicSupervisor:
                 f"n_transitions={self.n_transitions}, n_nodes={self.n_nodes})")
 
     def _count_transitions(self) -> int:
+        """Transitions inside the set, group by group. Where the group's events belong to one
+        component and no two of its transitions join the same pair of states, a transition
+        is a pair (state, next state) of the group's relation: one count per group (over
+        the current bits and the component's next bits), not one per event."""
         if self.n_states == 0:
             return 0
         p = self._problem
         bdd, enc = p.bdd, p.enc
         total = 0
-        targets: dict[tuple, object] = {}   # the set on the next bits, per moving components
-        for name in p.events:
-            ks = tuple(p.owners[name])
-            if ks not in targets:
-                targets[ks] = bdd.let(enc.renaming(ks, "x", "y"), self._set)
+        for g in p.groups:
+            ks = g.components
+            after = bdd.let(enc.renaming(ks, "x", "y"), self._set)
             names = p.current + [n for k in ks for n in enc.y[k]]
-            total += count_assignments(bdd, self._set & p.per_event[name] & targets[ks], names)
+            if len(ks) == 1 and _distinct_moves(p.components[ks[0]],
+                                                [p.alphabets[ks[0]][e] for e in g.events]):
+                total += count_assignments(bdd, self._set & g.relation & after, names)
+                continue
+            for name in g.events:
+                total += count_assignments(bdd, self._set & p.per_event[name] & after, names)
         return total
 
     def __contains__(self, state) -> bool:
@@ -363,6 +386,13 @@ class SymbolicSupervisor:
         return events
 
 
+def _distinct_moves(a: Automaton, events: list[int]) -> bool:
+    """Whether no two transitions of ``a`` on ``events`` join the same pair of states."""
+    chosen = np.isin(a.event, events)
+    pairs = a.src[chosen].astype(np.int64) * a.n_states + a.dst[chosen]
+    return np.unique(pairs).size == pairs.size
+
+
 def _image(bdd, enc, components, relation, u):
     from dd.cudd import and_exists
     qvars = [n for k in components for n in enc.x[k]]
@@ -379,7 +409,8 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
                     spec: Automaton | Sequence[Automaton],
                     order: Sequence[int] | None = None, reorder: bool = False,
                     exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
-                    max_nodes: int | None = None) -> SymbolicSupervisor:
+                    max_nodes: int | None = None,
+                    reversible: bool = False) -> SymbolicSupervisor:
     """The supremal controllable nonblocking supervisor, computed on BDDs.
 
     The same inputs and the same result as :func:`~supervisor.synthesis.supcon` (whose
@@ -404,6 +435,15 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         Stop with :class:`NodeLimitError` once the BDD manager holds more nodes. Whatever it
         is, CUDD's memory is capped at the memory budget (:mod:`supervisor.budget`), and
         meeting the cap stops the run with the same error.
+    reversible : bool
+        The caller's promise, for a problem without spec components, that (a) every state
+        reachable without entering an excluded pair can return to the initial state the
+        same way, and (b) no uncontrollable move from such a state enters an excluded pair.
+        Then nothing reachable is bad (b) or blocking when a marked state is reachable (a:
+        back to the initial state, then on to that marked state), so the supervisor is the
+        reachable set, or empty when it holds no marked state: found without the
+        controllable and nonblocking fixpoint (its backward searches cost as much as the
+        forward one, or more). A false promise gives a wrong supervisor.
 
     Returns
     -------
@@ -423,11 +463,53 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
+    if reversible and (isinstance(spec, Automaton) or len(list(spec))):
+        raise ValueError("reversible=True is a promise about the plant and its exclusions: "
+                         "it takes no spec components")
+    return _within_budget(plant, spec, order, reorder, exclusions, max_nodes,
+                          "reversible" if reversible else "supcon")
+
+
+def symbolic_reachable(plant: Automaton | Sequence[Automaton],
+                       order: Sequence[int] | None = None,
+                       exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
+                       max_nodes: int | None = None) -> SymbolicSupervisor:
+    """The reachable part of a product whose excluded state pairs are removed, on BDDs.
+
+    The states of the synchronous product of ``plant`` reachable from the initial state
+    without entering a pair of ``exclusions`` (the accessible part of the product restricted
+    to the allowed pairs), and the transitions among them. It is the first step of
+    :func:`symbolic_supcon`, returned as a :class:`SymbolicSupervisor` with the same
+    counts, membership test and shortest accepted string. Where the caller knows that no
+    reachable state is bad or blocking, it is the supervisor itself, found in half the
+    time or less: a plant whose every move can be undone, whose uncontrollable moves never
+    enter an excluded pair, with a marked state among these states
+    (:mod:`models.coordination` proves and checks this for positioners).
+
+    Parameters are those of :func:`symbolic_supcon`, without specs.
+
+    Examples
+    --------
+    >>> m = Automaton.from_transitions([(0, "a", 1), (1, "b", 0)], 0, [0], controllable=["a"])
+    >>> n = Automaton.from_transitions([(0, "c", 1), (1, "d", 0)], 0, [0], controllable=["c"])
+    >>> both_busy = np.array([[False, False], [False, True]])
+    >>> reach = symbolic_reachable([m, n], exclusions=[(0, 1, both_busy)])
+    >>> reach.n_states, reach.n_transitions
+    (3, 4)
+    """
+    return _within_budget(plant, [], order, False, exclusions, max_nodes, "reachable")
+
+
+def _within_budget(plant, spec, order, reorder, exclusions, max_nodes, goal):
+    """:func:`_synthesize` under the memory budget: running out of it (CUDD's cap, or
+    Python's memory) is a :class:`NodeLimitError` that says where, never a MemoryError.
+    ``goal``: ``"supcon"``, ``"reachable"`` or ``"reversible"`` (the reachable set is the
+    supervisor when it holds a marked state)."""
     memory = memory_budget()
     progress: dict = {"where": "encoding the components", "nodes": 0}
     try:
         return _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
-                           progress)
+                           progress, goal)
     except (MemoryError, ValueError) as error:
         if isinstance(error, ValueError) and "NULL" not in str(error):
             raise
@@ -451,7 +533,7 @@ _CHECK_INTERVAL_S = 0.25
 
 
 def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
-                progress) -> SymbolicSupervisor:
+                progress, goal="supcon") -> SymbolicSupervisor:
     started = time.perf_counter()
     cudd = require_cudd()
     plants, specs = synthesis_inputs(plant, spec, exclusions)
@@ -546,7 +628,7 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
             bad.append(cudd.and_exists(uncontrollable, into, [n for k in shared for n in enc.y[k]]))
             relation &= ~into
             uncontrollable &= ~into
-        problem.groups.append(_Group(list(shared), relation, uncontrollable))
+        problem.groups.append(_Group(list(shared), relation, uncontrollable, names))
     # groups in variable order: the sets met while saturating group after group then grow
     # along the order, which keeps their BDDs small
     problem.groups.sort(key=lambda g: min(enc.level_of[enc.x[k][0]] for k in g.components))
@@ -572,12 +654,14 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
                 return closed
             closed = longer
 
-    def saturate(start, step, relations, within=None):
+    def saturate(start, step, relations, within=None, closed=False):
         """Everything reached from ``start`` by ``step`` (image or preimage) through the
         groups' relations, inside ``within`` if given: each group is saturated in turn (its
-        local fixpoint before the next group), rounds until nothing is added. ``relations``
-        are closed transitively when ``within`` is None: one step per group then reaches its
-        local fixpoint."""
+        local fixpoint before the next group), rounds until nothing is added. ``closed``:
+        the relations are closed transitively, so one step per group reaches its local
+        fixpoint. (Stepping from the whole set, not from the states added since the
+        group's last turn: the smaller sets make larger BDDs, 30 % slower at 19
+        positioners.)"""
         reached = start if within is None else start & within
         changed = True
         while changed:
@@ -595,7 +679,7 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
                     reached |= frontier
                     changed = True
                     check("searching the state space")
-                    if within is None:
+                    if closed:
                         break
         return reached
 
@@ -609,17 +693,23 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
                    for g in groups if g.relation != bdd.false)
 
     def backward(target, within, uncontrollable_only=False, closed=None):
-        """Backward reachability inside ``within``; when ``within`` is closed under every
-        move, paths cannot leave it and the closed relations search without restriction."""
+        """Backward reachability inside ``within``. When ``within`` is closed under every
+        move, a path from a state of ``within`` never leaves it, so the closed relations may
+        jump over intermediate states: their steps, cut back to ``within`` each time (which
+        keeps the sets small), find the same states."""
         if closed if closed is not None else forward_closed(within):
             relations = closed_uncontrollable if uncontrollable_only else closed_every
-            return saturate(target & within, _preimage, relations) & within
+            return saturate(target, _preimage, relations, within, closed=True)
         relations = uncontrollable if uncontrollable_only else every
         return saturate(target, _preimage, relations, within)
 
     if init_excluded:
         return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
-    reach = saturate(init, _image, closed_every)   # valid and not excluded by construction
+    reach = saturate(init, _image, closed_every, closed=True)  # valid, never excluded
+    if goal == "reversible" and (reach & marked) == bdd.false:
+        reach = bdd.false
+    if goal != "supcon":
+        return SymbolicSupervisor(problem, reach, time.perf_counter() - started)
     good = reach
     for condition in bad:
         good &= ~condition

@@ -6,13 +6,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from supervisor import Automaton, language_equal, supcon
+from supervisor import Automaton, accessible, language_equal, supcon, sync
 
 pytest.importorskip("dd.cudd")
 
 from supervisor.symbolic import (  # noqa: E402
     NodeLimitError,
     count_assignments,
+    symbolic_reachable,
     symbolic_supcon,
 )
 from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy  # noqa: E402
@@ -81,6 +82,80 @@ def test_symbolic_exclusions_equal_explicit_exclusions(case, seed):
         explicit = supcon([plant, other], specs, exclusions=[(0, 1, forbidden)])
         assert_same(symbolic_supcon([plant, other], specs, exclusions=[(0, 1, forbidden)],
                                     order=[1, 0, 2][:2 + len(specs)]), explicit)
+
+
+def _reachable_without(plants, forbidden) -> Automaton:
+    """The explicit model of :func:`symbolic_reachable`: the product of two components,
+    its excluded pairs removed, then what the initial state still reaches."""
+    product = sync(plants)
+    pairs = product.state_tuples()
+    return accessible(product.restrict(~forbidden[pairs[:, 0], pairs[:, 1]]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1), st.booleans())
+def test_reachable_part_equals_the_explicit_product_without_the_excluded_pairs(case, seed,
+                                                                              swap):
+    plant, _ = case
+    other = renamed_copy(plant)
+    forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.3
+    reach = symbolic_reachable([plant, other], order=[1, 0] if swap else None,
+                               exclusions=[(0, 1, forbidden)])
+    explicit = _reachable_without([plant, other], forbidden)
+    assert (reach.n_states, reach.n_transitions) == (explicit.n_states,
+                                                    explicit.n_transitions)
+    if explicit.n_states:    # (none when the initial pair is excluded)
+        assert set(reach.states()) == {tuple(t) for t in explicit.state_tuples().tolist()}
+
+
+def _undoable(automaton: Automaton) -> Automaton:
+    """The automaton with each transition ``s -e-> d`` undone by ``d -e~k-> s`` (``k`` its
+    number), the undoing events controllable: every reachable state can return to the
+    initial one."""
+    triples = list(automaton.transitions())
+    undo = [(d, f"{e}~{k}", s) for k, (s, e, d) in enumerate(triples)]
+    return Automaton.from_transitions(
+        triples + undo, automaton.init, np.flatnonzero(automaton.marked).tolist(),
+        controllable=list(automaton.controllable_events) + [e for _, e, _ in undo],
+        events=list(automaton.events) + [e for _, e, _ in undo],
+        states=range(automaton.n_states))
+
+
+def _closed_under_uncontrollable(forbidden, first, second) -> np.ndarray:
+    """``forbidden`` grown until no uncontrollable move of either component leads from an
+    allowed pair into a forbidden one (the promise (b) of ``reversible``)."""
+    forbidden = forbidden.copy()
+    moves = [(s, d, axis) for axis, a in enumerate((first, second))
+             for s, e, d in a.transitions() if not a.controllable[a.event_index(e)]]
+    changed = True
+    while changed:
+        before = forbidden.sum()
+        for s, d, axis in moves:
+            if axis == 0:
+                forbidden[s, :] |= forbidden[d, :]
+            else:
+                forbidden[:, s] |= forbidden[:, d]
+        changed = forbidden.sum() != before
+    return forbidden
+
+
+@settings(max_examples=80, deadline=None)
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1))
+def test_a_reversible_plant_gets_the_supervisor_of_the_full_fixpoint(case, seed):
+    plant = _undoable(case[0])
+    other = renamed_copy(plant)
+    forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.3
+    forbidden = _closed_under_uncontrollable(forbidden, plant, other)
+    full = supcon([plant, other], [], exclusions=[(0, 1, forbidden)])
+    fast = symbolic_supcon([plant, other], [], exclusions=[(0, 1, forbidden)],
+                           reversible=True)
+    assert_same(fast, full)
+
+
+def test_reversible_takes_no_spec():
+    m1, m2, buffer = small_factory()
+    with pytest.raises(ValueError, match="no spec components"):
+        symbolic_supcon([m1, m2], buffer, reversible=True)
 
 
 def test_membership_and_states():
