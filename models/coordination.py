@@ -89,6 +89,10 @@ class CoordinationResult:
     seconds : dict
         Wall time of ``geometry`` (automata and their regions), ``specs`` (collision tests
         and spec automata) and ``synthesis``.
+    conflict_pairs : list of (i, j)
+        The neighbour pairs with a collision constraint.
+    collision_masks : dict
+        Their collision masks, ``{(i, j): (n_i, n_j) bool}`` over the automata's states.
     """
 
     status: str
@@ -99,6 +103,8 @@ class CoordinationResult:
     automata: dict[int, PositionerAutomaton] = field(repr=False)
     seconds: dict = field(default_factory=dict)
     conflict_pairs: list = field(default_factory=list, repr=False)
+    collision_masks: dict = field(default_factory=dict, repr=False)
+    _schedule: Schedule | None = field(default=None, repr=False, compare=False)
 
     @property
     def largest_component(self) -> int:
@@ -115,19 +121,23 @@ class CoordinationResult:
         """
         if self.status != "ok":
             raise ValueError(f"no schedule: the supervisor is {self.status} ({self.reason})")
-        events: list[str] = []
-        for component in self.components:
-            sup = component.supervisor
-            events += (sup.shortest_accepted_string() if component.engine == "symbolic"
-                       else shortest_accepted_string(sup))
-        return Schedule(events, self.automata)
+        if self._schedule is None:
+            events: list[str] = []
+            for component in self.components:
+                sup = component.supervisor
+                events += (sup.shortest_accepted_string() if component.engine == "symbolic"
+                           else shortest_accepted_string(sup))
+            self._schedule = Schedule(events, self.automata)
+        return self._schedule
 
     def plan(self) -> Plan:
         """The schedule as a concurrent timed plan (:func:`~models.plans.timed_plan`): every
-        move starts as soon as the supervisor's order among conflicting neighbours allows,
-        at the spec's joint speeds; ``duration_s`` against ``lower_bound_s``, the longest
-        solo move. Raises ValueError when the status is not ``"ok"``."""
-        return timed_plan(self.schedule().events, self.automata, self.conflict_pairs)
+        move starts as soon as each neighbour has left the states, earlier in the schedule,
+        that collide with it, at the spec's joint speeds; ``duration_s`` against
+        ``lower_bound_s``, the longest solo move. Raises ValueError when the status is not
+        ``"ok"``."""
+        return timed_plan(self.schedule().events, self.automata, self.conflict_pairs,
+                          self.collision_masks)
 
 
 def shortest_accepted_string(automaton: Automaton) -> list[str]:
@@ -359,7 +369,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                               dict(geometry=geometry_done - started,
                                    specs=specs_done - geometry_done,
                                    synthesis=done - specs_done),
-                              conflict_pairs=sorted(pair_masks))
+                              conflict_pairs=sorted(pair_masks), collision_masks=pair_masks)
 
 
 def _routes_of(routes, i: int, focal_plane: FocalPlane, target):

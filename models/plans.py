@@ -60,11 +60,15 @@ class Plan:
         return self.duration_s / self.lower_bound_s if self.lower_bound_s > 0 else 1.0
 
 
-def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> Plan:
+def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts,
+               masks: dict | None = None) -> Plan:
     """The concurrent plan of an accepted event string (see the module docstring).
 
     ``conflicts`` are the positioner pairs with a collision constraint (their order is kept);
-    ``automata`` give each event its positioner, move and poses.
+    ``automata`` give each event its positioner, move and poses. ``masks`` (the collision
+    masks of those pairs, ``{(i, j): (n_i, n_j) bool}``) refine the order to states: a move
+    then waits only until each neighbour has left the last state, earlier in the string,
+    that collides with it (see :func:`_wait_for`).
 
     Examples
     --------
@@ -79,14 +83,12 @@ def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> P
     (0.5, 1.0)
     """
     owner = {e: i for i, a in automata.items() for e in a.automaton.events}
-    neighbours: dict[int, set] = {i: set() for i in automata}
-    for i, j in conflicts:
-        if i in neighbours and j in neighbours:
-            neighbours[i].add(j)
-            neighbours[j].add(i)
+    neighbours = _neighbours(automata, list(conflicts) + list(masks or ()))
+    oriented = _oriented(masks)
     state = {i: a.home_state for i, a in automata.items()}
     free_at = dict.fromkeys(automata, 0.0)       # when the positioner's current move ends
     last = dict.fromkeys(automata, 0.0)          # time of its latest event
+    history: dict = {i: ([], []) for i in automata}   # states left, and when
     knots = {i: [(0.0, *a.waypoints[a.state_region[a.home_state]])] for i, a in automata.items()}
     moving = dict.fromkeys(automata, 0.0)
     sequential = 0.0
@@ -95,16 +97,12 @@ def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> P
             raise ValueError(f"event {k} {event!r} belongs to no positioner of the plan")
         i = owner[event]
         a = automata[i]
-        automaton = a.automaton
-        row = slice(automaton.offsets[state[i]], automaton.offsets[state[i] + 1])
-        found = np.flatnonzero(automaton.event[row] == automaton.event_index(event))
-        if found.size == 0:
-            raise ValueError(f"event {k} {event!r} is not possible for positioner {i} in "
-                             f"state {state[i]}")
-        state[i] = int(automaton.dst[row][found[0]])
+        left = state[i]
+        state[i] = _next_state(a, left, event, k, i)
         move = a.move_of_state[state[i]]
         if move[0] >= 0:                          # a move starts
-            start = max([free_at[i]] + [last[j] for j in neighbours[i]])
+            start = max([free_at[i]] + [_wait_for(i, j, state[i], history[j], last[j],
+                                                  oriented) for j in neighbours[i]])
             seconds = float(move_seconds(a.spec, a.waypoints[move[0]], a.waypoints[move[1]]))
             knots[i].append((start, *a.waypoints[move[0]]))
             knots[i].append((start + seconds, *a.waypoints[move[1]]))
@@ -114,9 +112,60 @@ def timed_plan(events, automata: dict[int, PositionerAutomaton], conflicts) -> P
             sequential += seconds
         else:                                     # the move completes
             last[i] = free_at[i]
+        history[i][0].append(left)
+        history[i][1].append(last[i])
     duration = max(free_at.values(), default=0.0)
     arrays = {i: _knots(k, duration) for i, k in knots.items()}
     return Plan(arrays, duration, max(moving.values(), default=0.0), sequential)
+
+
+def _neighbours(automata, pairs) -> dict[int, set]:
+    neighbours: dict[int, set] = {i: set() for i in automata}
+    for i, j in pairs:
+        if i in neighbours and j in neighbours:
+            neighbours[i].add(j)
+            neighbours[j].add(i)
+    return neighbours
+
+
+def _oriented(masks) -> dict | None:
+    """Each pair's mask both ways round: ``[(i, j)][state of i, state of j]``."""
+    if masks is None:
+        return None
+    out = {}
+    for (i, j), mask in masks.items():
+        out[(i, j)] = np.asarray(mask, dtype=bool)
+        out[(j, i)] = out[(i, j)].T
+    return out
+
+
+def _wait_for(i: int, j: int, entered: int, history, last_j: float, oriented) -> float:
+    """When positioner ``i`` may start the move into state ``entered``, as far as neighbour
+    ``j`` is concerned.
+
+    Without masks: after ``j``'s latest event. With them: once ``j`` has left the latest of
+    its past states (in string order) that collides with ``entered``. That is safe: the
+    string puts ``i``'s move beside ``j``'s current state, which the supervisor allows;
+    ``j``'s later states wait for ``i`` in turn (the same rule from ``j``'s side); and a
+    past state of ``j`` that does not collide with the move does not collide with where it
+    ends (a waypoint lies inside the sweep that ends there)."""
+    if oriented is None or (i, j) not in oriented:
+        return last_j
+    states, times = history
+    if not states:
+        return 0.0
+    hits = np.flatnonzero(oriented[(i, j)][entered, states])
+    return times[hits[-1]] if hits.size else 0.0
+
+
+def _next_state(a: PositionerAutomaton, state: int, event: str, k: int, i: int) -> int:
+    automaton = a.automaton
+    row = slice(automaton.offsets[state], automaton.offsets[state + 1])
+    found = np.flatnonzero(automaton.event[row] == automaton.event_index(event))
+    if found.size == 0:
+        raise ValueError(f"event {k} {event!r} is not possible for positioner {i} in "
+                         f"state {state}")
+    return int(automaton.dst[row][found[0]])
 
 
 def _knots(knots: list, duration: float) -> np.ndarray:

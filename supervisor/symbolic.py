@@ -18,6 +18,8 @@ this module, not by CUDD's floating-point count).
 
 from __future__ import annotations
 
+import heapq
+import math
 import os
 import tempfile
 import time
@@ -247,6 +249,13 @@ def _node_table(bdd, u):
             np.array(words[4::5], dtype=np.int64), root)
 
 
+_SEARCH_EXPANSIONS = 5_000
+"""States the A* search of :meth:`SymbolicSupervisor.shortest_accepted_string` expands
+before it hands over to the breadth-first layers of BDDs (about a millisecond each on a
+7-positioner route plane: a walk straight to the targets takes a few hundred; a plane
+where a route must be backed out of needed more than 30,000)."""
+
+
 class SymbolicSupervisor:
     """A supervisor as a BDD over the components' states (see :func:`symbolic_supcon`).
 
@@ -354,11 +363,92 @@ class SymbolicSupervisor:
                                           controllable=controllable, events=p.events,
                                           states=range(len(states)), name="supervisor")
 
-    def shortest_accepted_string(self) -> list[str]:
-        """A shortest event string from the initial state to a marked state: breadth-first
-        layers of BDDs forward, then one state traced back per layer."""
+    def shortest_accepted_string(self, max_expansions: int | None = _SEARCH_EXPANSIONS
+                                 ) -> list[str]:
+        """A shortest event string from the initial state to a marked state.
+
+        First an A* search over the supervisor's states one by one (membership in the BDD),
+        guided by each component's own distance to its marked states: their sum, divided
+        by the most components an event moves, is a consistent lower bound, so the first
+        marked state taken from the queue ends a shortest string (ties go deeper first,
+        which walks straight to the targets where nothing is in the way). Past
+        ``max_expansions`` states, breadth-first layers of BDDs forward, then one state
+        traced back per layer (also shortest; it costs a search over whole sets per event
+        of the string)."""
         if self.n_states == 0:
             raise ValueError("an empty supervisor accepts nothing")
+        found = self._searched_string(max_expansions)
+        return found if found is not None else self._layered_string()
+
+    def _searched_string(self, max_expansions: int | None) -> list[str] | None:
+        p = self._problem
+        distance = [_distance_to_marked(a) for a in self.components]
+        share = max((len(ks) for ks in p.owners.values()), default=1)
+        moves = [_moves_by_state(a) for a in self.components]
+        member: dict[tuple, bool] = {}
+
+        def inside(state: tuple) -> bool:
+            if state not in member:
+                member[state] = self._member(state)
+            return member[state]
+
+        def bound(state: tuple) -> float:
+            return math.ceil(sum(d[x] for d, x in zip(distance, state)) / share)
+
+        start = tuple(int(a.init) for a in self.components)
+
+        def lag(state: tuple, nxt: tuple) -> float:
+            """How far the components that moved have come: among equal strings, the one
+            that moves the laggard goes first (the components take turns, which lets a
+            timed plan run them at once)."""
+            return max(distance[k][start[k]] - distance[k][nxt[k]]
+                       for k in range(len(state)) if state[k] != nxt[k])
+
+        came: dict[tuple, tuple] = {start: (None, None)}
+        best = {start: 0}
+        queue = [(bound(start), 0, 0.0, 0, start)]
+        expansions = 0
+        while queue:
+            _, depth, _, _, state = heapq.heappop(queue)
+            depth = -depth
+            if depth > best[state]:
+                continue
+            if bound(state) == 0 and all(a.marked[x] for a, x in zip(self.components, state)):
+                return _unwound(came, state)
+            expansions += 1
+            if max_expansions is not None and expansions > max_expansions:
+                return None
+            for event, nxt in self._steps(state, moves):
+                if depth + 1 < best.get(nxt, math.inf) and inside(nxt):
+                    h = bound(nxt)
+                    if h == math.inf:
+                        continue
+                    best[nxt], came[nxt] = depth + 1, (state, event)
+                    heapq.heappush(queue, (depth + 1 + h, -(depth + 1),
+                                           lag(state, nxt), len(came), nxt))
+        raise ValueError("no marked state is reachable")
+
+    def _steps(self, state: tuple, moves):
+        """The events enabled in ``state`` by every component that has them, with the next
+        state."""
+        p = self._problem
+        shared = set()
+        for k, x in enumerate(state):
+            for event, destination in moves[k][x]:
+                owners = p.owners[event]
+                if len(owners) == 1:
+                    yield event, state[:k] + (destination,) + state[k + 1:]
+                elif event not in shared:
+                    shared.add(event)
+                    nxt = self._successor(state, event)
+                    if nxt is not None:
+                        yield event, nxt
+
+    def _member(self, state: tuple) -> bool:
+        bdd = self._problem.bdd
+        return bdd.let(self._problem.enc.assignment(state), self._set) == bdd.true
+
+    def _layered_string(self) -> list[str]:
         p = self._problem
         bdd, enc = p.bdd, p.enc
         layers = [p.init]
@@ -384,6 +474,39 @@ class SymbolicSupervisor:
                     break
         events.reverse()
         return events
+
+
+def _distance_to_marked(a: Automaton) -> np.ndarray:
+    """Each state's fewest transitions to a marked state of ``a`` alone (inf: none)."""
+    distance = np.full(a.n_states, math.inf)
+    layer = np.flatnonzero(a.marked)
+    distance[layer] = 0
+    steps = 0
+    while layer.size:
+        steps += 1
+        into = np.isin(a.dst, layer)
+        layer = np.unique(a.src[into])
+        layer = layer[distance[layer] == math.inf]
+        distance[layer] = steps
+    return distance
+
+
+def _moves_by_state(a: Automaton) -> list[list[tuple[str, int]]]:
+    """Per state, its outgoing (event name, next state) pairs."""
+    names = a.events
+    return [[(names[e], int(d)) for e, d in zip(a.event[a.offsets[x]:a.offsets[x + 1]].tolist(),
+                                                a.dst[a.offsets[x]:a.offsets[x + 1]].tolist())]
+            for x in range(a.n_states)]
+
+
+def _unwound(came: dict, state: tuple) -> list[str]:
+    """The events that led from the search's start to ``state``."""
+    events = []
+    while came[state][0] is not None:
+        state, event = came[state]
+        events.append(event)
+    events.reverse()
+    return events
 
 
 def _distinct_moves(a: Automaton, events: list[int]) -> bool:

@@ -13,7 +13,7 @@ from models.plans import replay_plan, timed_plan
 from tests.models.strategies import assigned_planes
 
 
-@settings(max_examples=15, deadline=None)   # about 1.5 s an example
+@settings(max_examples=15, deadline=None)   # about 2 s an example
 @given(case=assigned_planes(5, ("oas", "target_based", "optimal"), (30.0, 45.0)))
 def test_plans_replay_without_collision_and_end_at_the_targets(case):
     plane, a, resolution = case
@@ -25,6 +25,10 @@ def test_plans_replay_without_collision_and_end_at_the_targets(case):
         report = replay_plan(plane, plan, a.poses)
         assert report.collisions == [] and report.at_target
         assert plan.lower_bound_s - 1e-9 <= plan.duration_s <= plan.sequential_s + 1e-9
+        # waiting for colliding states only is never slower than waiting for every event
+        # of a conflicting neighbour
+        coarse = timed_plan(result.schedule().events, result.automata, result.conflict_pairs)
+        assert plan.duration_s <= coarse.duration_s + 1e-9
 
 
 def test_independent_positioners_move_at_once_and_conflicting_ones_keep_their_order():
@@ -42,6 +46,29 @@ def test_independent_positioners_move_at_once_and_conflicting_ones_keep_their_or
     # positioner 4 starts only when 1 has arrived, in the ordered plan
     assert ordered.knots[4][1, 0] == pytest.approx(2 * move)
     assert np.allclose(ordered.poses_at(ordered.duration_s)[4], (40.0, -120.0))
+
+
+def test_masks_order_moves_only_where_states_collide():
+    plane = hex_focal_plane(7)
+    automata = {i: positioner_automaton(plane, i, (40.0, -120.0), 30.0) for i in (1, 4)}
+    events = ["fwd_1", "arrive_1", "fwd_1", "arrive_1", "fwd_4", "arrive_4", "fwd_4",
+              "arrive_4"]
+    shape = (automata[1].automaton.n_states, automata[4].automaton.n_states)
+    together = timed_plan(events, automata, conflicts=[])
+    ordered = timed_plan(events, automata, conflicts=[(1, 4)])
+    nothing = timed_plan(events, automata, [(1, 4)], {(1, 4): np.zeros(shape, dtype=bool)})
+    everything = timed_plan(events, automata, [(1, 4)], {(1, 4): np.ones(shape, dtype=bool)})
+    assert nothing.duration_s == pytest.approx(together.duration_s)
+    assert everything.duration_s == pytest.approx(ordered.duration_s)
+    # 4's first move collides with 1's first waypoint only (state 1, left half-way through
+    # 1's plan): 4 starts then, not when 1 has arrived
+    mask = np.zeros(shape, dtype=bool)
+    first_move_of_4 = automata[4].automaton.dst[automata[4].automaton.offsets[0]]
+    mask[1, first_move_of_4] = True
+    halfway = timed_plan(events, automata, [(1, 4)], {(1, 4): mask})
+    move = together.duration_s / 2
+    assert halfway.knots[4][1:3, 0] == pytest.approx([move, 2 * move])
+    assert halfway.duration_s == pytest.approx(3 * move)
 
 
 def test_an_impossible_event_is_named():

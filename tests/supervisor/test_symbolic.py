@@ -25,15 +25,19 @@ def assert_same(symbolic, explicit):
                                                           explicit.n_transitions)
     if explicit.n_states:
         assert language_equal(symbolic.to_explicit(), explicit)
-        # a shortest accepted string of the right length, accepted by the explicit supervisor
-        word = symbolic.shortest_accepted_string()
-        state = explicit.init
-        for event in word:
-            row = slice(explicit.offsets[state], explicit.offsets[state + 1])
-            hit = np.flatnonzero(explicit.event[row] == explicit.event_index(event))
-            assert hit.size, f"{event} not enabled"
-            state = int(explicit.dst[row][hit[0]])
-        assert explicit.marked[state]
+        # a shortest accepted string, accepted by the explicit supervisor: the A* search's
+        # and the breadth-first layers' (no expansion allowed) have the same length
+        searched = symbolic.shortest_accepted_string()
+        layered = symbolic.shortest_accepted_string(max_expansions=0)
+        assert len(searched) == len(layered)
+        for word in (searched, layered):
+            state = explicit.init
+            for event in word:
+                row = slice(explicit.offsets[state], explicit.offsets[state + 1])
+                hit = np.flatnonzero(explicit.event[row] == explicit.event_index(event))
+                assert hit.size, f"{event} not enabled"
+                state = int(explicit.dst[row][hit[0]])
+            assert explicit.marked[state]
 
 
 def test_small_factory_and_transfer_line_match_tct():
