@@ -5,8 +5,9 @@ colliding (``assignment.scenarios.fully_assigned``), and for each positioner mod
 one joint line; ``routes``: the line, alpha first, beta first) the coordination supervisor is
 synthesized (``engine="auto"``, pair check on) in a child process with a wall-time budget.
 A row has the status, the exact states, the seconds, the blocking pair when empty, and for a
-supervisor its concurrent plan (``result.plan()``): duration, the longest solo move (the lower
-bound), their ratio, the sequential duration and the collisions of its continuous replay.
+supervisor its concurrent plan (``result.plan()``, synthesized again in a second child with
+the same budget): duration, the longest solo move (the lower bound), their ratio, the
+sequential duration and the collisions of its continuous replay.
 Beside them, the reverse hybrid planner on the same plane: how many it brings to their
 targets and its plan length.
 
@@ -38,7 +39,7 @@ from models.plans import replay_plan  # noqa: E402
 MODELS = ("path", "routes")
 
 
-def _case(n: int, seed: int, model: str, resolution: float) -> dict:
+def _case(n: int, seed: int, model: str, resolution: float, plan: bool) -> dict:
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
     started = time.perf_counter()
@@ -46,24 +47,32 @@ def _case(n: int, seed: int, model: str, resolution: float) -> dict:
                                      engine="auto")
     row = dict(status=result.status, states=result.states,
                seconds=time.perf_counter() - started, reason=result.reason)
-    if result.status == "ok":
-        plan = result.plan()
-        replay = replay_plan(plane, plan, a.poses)
-        row.update(duration=plan.duration_s, bound=plan.lower_bound_s, ratio=plan.ratio,
-                   sequential=plan.sequential_s, collisions=len(replay.collisions),
+    if plan and result.status == "ok":
+        timed = result.plan()
+        replay = replay_plan(plane, timed, a.poses)
+        row.update(duration=timed.duration_s, bound=timed.lower_bound_s, ratio=timed.ratio,
+                   sequential=timed.sequential_s, collisions=len(replay.collisions),
                    at_target=replay.at_target)
     return row
 
 
 def run_case(n, seed, model, resolution, budget) -> dict:
+    """The synthesis in a child with the budget; for a supervisor, then its plan and replay
+    in another child with the same budget (a plan that overruns leaves the synthesis row)."""
     started = time.perf_counter()
-    row = in_child(_case, n, seed, model, resolution, budget_s=budget)
+    row = in_child(_case, n, seed, model, resolution, False, budget_s=budget)
     seconds = time.perf_counter() - started
     if row is None and seconds >= budget:
         return dict(status="timeout", states=0, seconds=seconds,
                     reason=f"over the {budget:g} s budget")
     if row is None:
         return dict(status="failed", states=0, seconds=seconds, reason="no result")
+    if row["status"] == "ok":
+        planned = in_child(_case, n, seed, model, resolution, True, budget_s=budget)
+        if planned is None:
+            row["reason"] = f"synthesis and plan over the {budget:g} s budget"
+        else:
+            row.update({k: v for k, v in planned.items() if k not in ("seconds",)})
     return row
 
 

@@ -115,7 +115,10 @@ class CoordinationResult:
         return sum(c.states for c in self.components)
 
     def schedule(self) -> Schedule:
-        """The shortest event string from home to all-at-target (component after component).
+        """An event string from home to all-at-target (component after component): the
+        shortest (breadth-first on an explicit component; by A* on a symbolic one where it
+        finds it in 5,000 expansions, else whole moves of one positioner at a time,
+        :meth:`~supervisor.symbolic.SymbolicSupervisor.accepted_string`).
 
         Raises ValueError when the status is not ``"ok"``.
         """
@@ -125,7 +128,7 @@ class CoordinationResult:
             events: list[str] = []
             for component in self.components:
                 sup = component.supervisor
-                events += (sup.shortest_accepted_string() if component.engine == "symbolic"
+                events += (sup.accepted_string() if component.engine == "symbolic"
                            else shortest_accepted_string(sup))
             self._schedule = Schedule(events, self.automata)
         return self._schedule

@@ -189,6 +189,7 @@ class _Problem:
         self.owners: dict[str, list[int]] = {}
         self.per_event: dict[str, object] = {}
         self.groups: list[_Group] = []
+        self.closed: list = []          # the groups' relations, closed transitively
         self.init = enc.bdd.true
         self.marked = enc.bdd.true
         self.current = [n for k in range(len(components)) for n in enc.x[k]]
@@ -444,9 +445,78 @@ class SymbolicSupervisor:
                     if nxt is not None:
                         yield event, nxt
 
-    def _member(self, state: tuple) -> bool:
+    def accepted_string(self, max_expansions: int | None = _SEARCH_EXPANSIONS) -> list[str]:
+        """An event string from the initial state to a marked state: the shortest where the
+        A* search of :meth:`shortest_accepted_string` finds it within ``max_expansions``,
+        else one found fast, by whole moves of one event group at a time.
+
+        Backward from the marked states, each group's transitively closed relation adds
+        the states that reach what is covered by that group's moves alone, until the initial
+        state is covered; forward from it, each such macro step is then unrolled by a
+        breadth-first search over the group's own moves, the other components still, every
+        state in the supervisor. Where no such unrolling exists (a supervisor that is not
+        the whole reachable part: the closed moves may pass outside it), the shortest
+        string by breadth-first layers of BDDs."""
+        if self.n_states == 0:
+            raise ValueError("an empty supervisor accepts nothing")
+        found = self._searched_string(max_expansions)
+        return found if found is not None else self._macro_string()
+
+    def _macro_string(self) -> list[str]:
+        p = self._problem
+        bdd, enc = p.bdd, p.enc
+        covered = [p.marked & self._set]
+        owner = []
+        while (p.init & covered[-1]) == bdd.false:
+            before = covered[-1]
+            for g, closed in zip(p.groups, p.closed):
+                new = _preimage(bdd, enc, g.components, closed, covered[-1]) & self._set
+                if (new & ~covered[-1]) != bdd.false:
+                    covered.append(covered[-1] | new)
+                    owner.append(g)
+            if covered[-1] == before:
+                raise ValueError("no marked state is reachable")
+        moves = [_moves_by_state(a) for a in self.components]
+        state = tuple(int(a.init) for a in self.components)
+        events: list[str] = []
+        for t in range(len(owner) - 1, -1, -1):
+            if not self._member(state, covered[t]):
+                walked = self._walk(state, owner[t], covered[t], moves)
+                if walked is None:
+                    return self._layered_string()
+                state, steps = walked
+                events += steps
+        return events
+
+    def _walk(self, state: tuple, group: _Group, goal, moves):
+        """The fewest moves of ``group`` from ``state`` into ``goal`` (a BDD), through states
+        of the supervisor: ``(end state, events)``, or None."""
+        names = set(group.events)
+        came = {state: None}
+        layer = [state]
+        while layer:
+            following = []
+            for here in layer:
+                for event, nxt in self._steps(here, moves):
+                    if event not in names or nxt in came or not self._member(nxt):
+                        continue
+                    came[nxt] = (here, event)
+                    if self._member(nxt, goal):
+                        steps = []
+                        at = nxt
+                        while came[at] is not None:
+                            at, event = came[at]
+                            steps.append(event)
+                        return nxt, steps[::-1]
+                    following.append(nxt)
+            layer = following
+        return None
+
+    def _member(self, state: tuple, within=None) -> bool:
+        """Whether ``state`` is in the supervisor (or in the BDD ``within``)."""
         bdd = self._problem.bdd
-        return bdd.let(self._problem.enc.assignment(state), self._set) == bdd.true
+        u = self._set if within is None else within
+        return bdd.let(self._problem.enc.assignment(state), u) == bdd.true
 
     def _layered_string(self) -> list[str]:
         p = self._problem
@@ -808,7 +878,7 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
 
     every = [g.relation for g in groups]
     uncontrollable = [g.uncontrollable for g in groups]
-    closed_every = [transitive(g, r) for g, r in zip(groups, every)]
+    closed_every = problem.closed = [transitive(g, r) for g, r in zip(groups, every)]
     closed_uncontrollable = [transitive(g, r) for g, r in zip(groups, uncontrollable)]
 
     def forward_closed(states) -> bool:

@@ -30,7 +30,8 @@ def assert_same(symbolic, explicit):
         searched = symbolic.shortest_accepted_string()
         layered = symbolic.shortest_accepted_string(max_expansions=0)
         assert len(searched) == len(layered)
-        for word in (searched, layered):
+        # and the string of whole group moves (or its fallback), accepted too
+        for word in (searched, layered, symbolic.accepted_string(max_expansions=0)):
             state = explicit.init
             for event in word:
                 row = slice(explicit.offsets[state], explicit.offsets[state + 1])
