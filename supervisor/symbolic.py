@@ -492,7 +492,7 @@ class SymbolicSupervisor:
         """The fewest moves of ``group`` from ``state`` into ``goal`` (a BDD), through states
         of the supervisor: ``(end state, events)``, or None."""
         names = set(group.events)
-        came = {state: None}
+        came: dict[tuple, tuple | None] = {state: None}
         layer = [state]
         while layer:
             following = []
@@ -503,10 +503,10 @@ class SymbolicSupervisor:
                     came[nxt] = (here, event)
                     if self._member(nxt, goal):
                         steps = []
-                        at = nxt
-                        while came[at] is not None:
-                            at, event = came[at]
-                            steps.append(event)
+                        link = came[nxt]
+                        while link is not None:
+                            steps.append(link[1])
+                            link = came[link[0]]
                         return nxt, steps[::-1]
                     following.append(nxt)
             layer = following
