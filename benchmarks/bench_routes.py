@@ -2,7 +2,9 @@
 
 For each size and seed: every positioner gets a random target with no two final poses
 colliding (``assignment.scenarios.fully_assigned``), and for each positioner model (``path``:
-one joint line; ``routes``: the line, alpha first, beta first) the coordination supervisor is
+one joint line; ``routes``: the line, alpha first, beta first; ``routes+planned``: those,
+and the reverse planner's path for the positioners of a pair that blocks on them) the
+coordination supervisor is
 synthesized (``engine="auto"``, pair check on) in a child process with a wall-time budget.
 A row has the status, the exact states, the seconds, the blocking pair when empty, and for a
 supervisor its concurrent plan (``result.plan()``, synthesized again in a second child with
@@ -36,15 +38,19 @@ from models.coordination import coordination_supervisor  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 from models.plans import replay_plan  # noqa: E402
 
-MODELS = ("path", "routes")
+MODELS = ("path", "routes", "routes+planned")
+"""``routes+planned``: the routes model with ``routes="planned"`` (the reverse planner's
+path as a route more for the positioners of pairs that block on the default routes)."""
 
 
 def _case(n: int, seed: int, model: str, resolution: float, plan: bool) -> dict:
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
     started = time.perf_counter()
-    result = coordination_supervisor(plane, a, resolution_deg=resolution, model=model,
-                                     engine="auto")
+    planned = model == "routes+planned"
+    result = coordination_supervisor(plane, a, resolution_deg=resolution,
+                                     model="routes" if planned else model, engine="auto",
+                                     routes="planned" if planned else None)
     row = dict(status=result.status, states=result.states,
                seconds=time.perf_counter() - started, reason=result.reason)
     if plan and result.status == "ok":

@@ -25,6 +25,7 @@ from models.automata import PositionerAutomaton, positioner_automaton, sweep_sam
 from models.collisions import collision_mask, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
+from models.planned_routes import planned_routes, with_planned_routes
 from models.plans import Plan, timed_plan
 from models.sweep import SWEEP_TOLERANCE_MM, step_displacement_mm
 from supervisor import Automaton, StateLimitError, supcon
@@ -93,6 +94,8 @@ class CoordinationResult:
         The neighbour pairs with a collision constraint.
     collision_masks : dict
         Their collision masks, ``{(i, j): (n_i, n_j) bool}`` over the automata's states.
+    blocking_pairs : list of (i, j)
+        The pairs whose own supervisor is empty (the pair check), when that empties the plane.
     """
 
     status: str
@@ -104,6 +107,7 @@ class CoordinationResult:
     seconds: dict = field(default_factory=dict)
     conflict_pairs: list = field(default_factory=list, repr=False)
     collision_masks: dict = field(default_factory=dict, repr=False)
+    blocking_pairs: list = field(default_factory=list)
     _schedule: Schedule | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -218,10 +222,14 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     model : {"path", "grid", "routes"}
         The positioner automata (:mod:`models.automata`): one joint-space line per
         positioner, the joint grid, or several routes to choose from.
-    routes : dict or callable, optional
+    routes : dict, callable or "planned", optional
         ``model="routes"``: the routes of each positioner, ``{i: [waypoint sequences]}`` or a
         function ``(i, home_pose, target_pose) -> [waypoint sequences]``; positioners
-        missing from a dict get :func:`~models.automata.default_routes`.
+        missing from a dict get :func:`~models.automata.default_routes`. ``"planned"``: the
+        default routes, and where a pair blocks on them, the reverse hybrid planner's path
+        as one route more for each positioner of every blocking pair
+        (:mod:`models.planned_routes`; the planner runs only then, free positioners at
+        home), synthesized again.
     still_poses : array_like, optional
         One pose per positioner of the plane: where the unassigned ones stand still (default
         home). A plan for a few positioners while the others wait at their targets.
@@ -266,6 +274,12 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     >>> plan.duration_s <= plan.sequential_s and plan.lower_bound_s <= plan.duration_s
     True
     """
+    if isinstance(routes, str):
+        return _with_planned_routes(focal_plane, assignment, routes, still_poses, model,
+                                    dict(resolution_deg=resolution_deg, model=model,
+                                         max_states=max_states, engine=engine,
+                                         max_nodes=max_nodes, order=order,
+                                         pair_check=pair_check))
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if order not in ORDERS:
@@ -323,8 +337,11 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     status, reason = "ok", ""
     groups = sorted((sorted(c) for c in nx.connected_components(conflicts)),
                     key=lambda c: c[0])
+    blocking: list[tuple[int, int]] = []
     if not reasons and pair_check:
-        reasons = _blocking_pairs(automata, pair_masks, obstacle_specs)
+        blocking = _blocking_pairs(automata, pair_masks, obstacle_specs)
+        reasons = [f"positioners {i} and {j} block each other (their pair has no complete "
+                   "coordination)" for i, j in blocking]
     if reasons:
         status, reason = "empty", "; ".join(reasons)
     else:
@@ -372,7 +389,28 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                               dict(geometry=geometry_done - started,
                                    specs=specs_done - geometry_done,
                                    synthesis=done - specs_done),
-                              conflict_pairs=sorted(pair_masks), collision_masks=pair_masks)
+                              conflict_pairs=sorted(pair_masks), collision_masks=pair_masks,
+                              blocking_pairs=blocking)
+
+
+def _with_planned_routes(focal_plane, assignment, routes: str, still_poses, model: str,
+                         options: dict) -> CoordinationResult:
+    """``routes="planned"``: the default routes first; where pairs block on them, the
+    planner's path as a route more for their positioners, and the synthesis again."""
+    if routes != "planned":
+        raise ValueError(f"routes must be a dict, a function or 'planned', got {routes!r}")
+    if model != "routes":
+        raise ValueError(f"routes='planned' needs model='routes', got model={model!r}")
+    if still_poses is not None:
+        raise ValueError("routes='planned' plans with the free positioners at home: "
+                         "still_poses cannot be given")
+    first = coordination_supervisor(focal_plane, assignment, **options)
+    if not first.blocking_pairs:
+        return first
+    members = sorted({i for pair in first.blocking_pairs for i in pair})
+    planned = planned_routes(focal_plane, assignment)
+    return coordination_supervisor(focal_plane, assignment,
+                                   routes=with_planned_routes(planned, members), **options)
 
 
 def _routes_of(routes, i: int, focal_plane: FocalPlane, target):
@@ -384,18 +422,17 @@ def _routes_of(routes, i: int, focal_plane: FocalPlane, target):
     return routes.get(i)
 
 
-def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[str]:
-    """Reasons for the conflicting pairs whose own supervisor is empty (a necessary condition
-    of a complete coordination of the plane: every pair must have one)."""
-    reasons = []
+def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[tuple[int, int]]:
+    """The conflicting pairs whose own supervisor is empty (a necessary condition of a
+    complete coordination of the plane: every pair must have one)."""
+    blocking = []
     for (i, j), mask in pair_masks.items():
         specs = [obstacle_specs[k] for k in (i, j) if k in obstacle_specs]
         sup = supcon([automata[i].automaton, automata[j].automaton], specs,
                      exclusions=[(0, 1, mask)])
         if sup.n_states == 0:
-            reasons.append(f"positioners {i} and {j} block each other (their pair has no "
-                           "complete coordination)")
-    return reasons
+            blocking.append((i, j))
+    return blocking
 
 
 def _undoable(automata: list[PositionerAutomaton], exclusions) -> bool:

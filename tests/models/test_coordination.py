@@ -352,7 +352,7 @@ def _polygon_mask(p0, p1):
     return hits[np.ix_(p0.state_region, p1.state_region)]
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)   # the polygon masks cost up to 4 s an example
 @given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
        st.sampled_from(["grid", "path", "routes"]), st.sampled_from([20.0, 30.0, 45.0]))
 def test_collision_mask_equals_every_capsule_pair(a0, b0, a1, b1, model, resolution):

@@ -1,0 +1,69 @@
+"""Routes from the reverse hybrid planner, for pairs that block on the default routes.
+
+Three fixed routes per positioner (:func:`models.automata.default_routes`) leave some pairs
+without a complete coordination where a planner that moves freely finds one: each
+positioner of the pair must weave around the other. :func:`planned_routes` runs the reverse
+hybrid planner (:func:`models.hybrid.simulate`, ``direction="reverse"``) on the plane and
+turns the path it found for each positioner into a route: the joint-space polyline of its
+recorded poses, simplified within ``tolerance_deg`` (Douglas–Peucker, shapely's
+``simplify``). The supervisor then chooses it or not, and orders it among the neighbours'
+moves itself: the route is a choice more, never a constraint, and the supervisor's own
+collision tests decide whether it is safe.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from models.automata import default_routes
+from models.focal_plane import FocalPlane
+
+__all__ = ["PLANNED_TOLERANCE_DEG", "planned_routes", "with_planned_routes"]
+
+PLANNED_TOLERANCE_DEG = 1.0
+"""How far (degrees, in joint space) a planned route may stray from the planner's path."""
+
+
+def planned_routes(focal_plane: FocalPlane, assignment, tolerance_deg: float = PLANNED_TOLERANCE_DEG,
+                   seed: int = 0) -> dict[int, np.ndarray]:
+    """Per positioner that the reverse planner brings to its target: its path from home to
+    the target as waypoints ``(k, 2)``, first home and last the target exactly.
+
+    Examples
+    --------
+    >>> from assignment.scenarios import fully_assigned
+    >>> from models import hex_focal_plane
+    >>> plane = hex_focal_plane(7)
+    >>> _, a = fully_assigned(plane, seed=2)
+    >>> routes = planned_routes(plane, a)
+    >>> sorted(routes) == list(range(7)), routes[1][0].tolist() == plane.home_poses[1].tolist()
+    (True, True)
+    """
+    from models.hybrid import simulate   # the planner is heavy; only this function needs it
+
+    if tolerance_deg <= 0:
+        raise ValueError(f"tolerance_deg must be positive, got {tolerance_deg}")
+    result = simulate(focal_plane, assignment, seed=seed, direction="reverse", record=True)
+    home = np.asarray(focal_plane.home_poses, dtype=float)
+    routes = {}
+    for i in np.flatnonzero(result.converged).tolist():
+        poses = np.asarray(result.trajectory[:, i, :], dtype=float)
+        if np.abs(np.diff(poses, axis=0)).max(initial=0.0) == 0.0:
+            continue                                     # it never moved
+        points = np.array(shapely.LineString(poses).simplify(tolerance_deg).coords)
+        points[0], points[-1] = home[i], assignment.poses[i]
+        routes[i] = points
+    return routes
+
+
+def with_planned_routes(planned: dict[int, np.ndarray], positioners):
+    """A ``routes`` function for :func:`~models.coordination.coordination_supervisor`: the
+    default routes, and the planned route as one more for the given positioners."""
+    chosen = {i: planned[i] for i in positioners if i in planned}
+
+    def routes(i: int, home, target) -> list[np.ndarray]:
+        own = default_routes(home, target)
+        return own + [chosen[i]] if i in chosen else own
+
+    return routes

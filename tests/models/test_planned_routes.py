@@ -1,0 +1,59 @@
+"""Routes from the reverse planner for pairs that block on the default routes."""
+
+import numpy as np
+import pytest
+
+from assignment.scenarios import fully_assigned
+from models import hex_focal_plane
+from models.coordination import coordination_supervisor
+from models.planned_routes import planned_routes
+from models.plans import replay_plan
+
+pytest.importorskip("dd.cudd")
+
+
+def test_a_pair_blocked_on_every_default_route_is_coordinated_by_the_planned_routes():
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=17)
+    default = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
+                                      engine="auto")
+    assert default.status == "empty" and default.blocking_pairs == [(4, 5)]
+    planned = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
+                                      engine="auto", routes="planned")
+    assert planned.status == "ok" and planned.blocking_pairs == []
+    assert planned.states > 0
+    # the two positioners of the pair have a route more than the others' three at most
+    events = {i: {e for e in au.automaton.events if e.startswith("fwd_")}
+              for i, au in planned.automata.items()}
+    assert all(len(events[i]) == 4 for i in (4, 5))
+    assert all(len(events[i]) <= 3 for i in events if i not in (4, 5))
+    plan = planned.plan()
+    report = replay_plan(plane, plan, a.poses)
+    assert report.collisions == [] and report.at_target
+
+
+def test_a_planned_route_joins_home_to_the_target_close_to_the_planners_path():
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=17)
+    routes = planned_routes(plane, a)
+    assert routes
+    low, high = np.array(plane.spec.alpha_limits_deg), np.array(plane.spec.beta_limits_deg)
+    for i, points in routes.items():
+        assert np.allclose(points[0], plane.home_poses[i])
+        assert np.allclose(points[-1], a.poses[i])
+        assert (points[:, 0] >= low[0] - 1e-9).all() and (points[:, 0] <= low[1] + 1e-9).all()
+        assert (points[:, 1] >= high[0] - 1e-9).all() and (points[:, 1] <= high[1] + 1e-9).all()
+    with pytest.raises(ValueError, match="tolerance_deg"):
+        planned_routes(plane, a, tolerance_deg=0.0)
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    (dict(model="routes", routes="best"), "'planned'"),
+    (dict(model="path", routes="planned"), "needs model='routes'"),
+    (dict(model="routes", routes="planned", still_poses=np.zeros((7, 2))), "still_poses"),
+])
+def test_planned_routes_refuse_what_they_cannot_do(options, message):
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=0)
+    with pytest.raises(ValueError, match=message):
+        coordination_supervisor(plane, a, **options)
