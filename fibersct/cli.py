@@ -175,7 +175,8 @@ def _study_from(args: argparse.Namespace):
     if command == "states":
         return StatesStudy(resolution_deg=args.resolution, model=args.model,
                            max_states=args.max_states, engine=args.engine,
-                           max_nodes=args.max_nodes, **options)
+                           max_nodes=args.max_nodes, planned_routes=args.planned_routes,
+                           **options)
     return HybridStudy(t_max_s=args.t_max, priority_layer=not args.no_priorities,
                        direction=args.direction, approach=args.approach,
                        zone_mm=args.zone_mm, **options)
@@ -407,6 +408,10 @@ def build_parser() -> argparse.ArgumentParser:
                         metavar="N", help=f"symbolic engine: past this many BDD nodes the "
                                           f"scenario is over_limit (default "
                                           f"{states_defaults.max_nodes:,})")
+    states.add_argument("--planned-routes", action="store_true",
+                        help="with --model routes: where a pair blocks on the default routes, "
+                             "add the reverse planner's path as a route for its positioners "
+                             "and synthesize again")
 
     hybrid_defaults = HybridStudy()
     hybrid = commands.add_parser(

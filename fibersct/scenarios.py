@@ -195,9 +195,12 @@ class StatesStudy(_Study):
     max_states: int = 2_000_000
     engine: str = "auto"
     max_nodes: int = 20_000_000
+    planned_routes: bool = False
 
     def __post_init__(self):
         super().__post_init__()
+        if self.planned_routes and self.model != "routes":
+            raise ValueError(f"planned routes need the routes model, got {self.model!r}")
         if not 0 < self.resolution_deg < 360:
             raise ValueError(f"resolution must be in (0, 360) degrees, got {self.resolution_deg}")
         if self.model not in MODELS:
@@ -213,7 +216,8 @@ class StatesStudy(_Study):
         plane, _, assignment, coordinated = self._assignment(task)
         result = coordination_supervisor(plane, coordinated, resolution_deg=self.resolution_deg,
                                          model=self.model, max_states=self.max_states,
-                                         engine=self.engine, max_nodes=self.max_nodes)
+                                         engine=self.engine, max_nodes=self.max_nodes,
+                                         routes="planned" if self.planned_routes else None)
         ok = result.status == "ok"
         engines = sorted({c.engine for c in result.components})
         return dict(

@@ -25,7 +25,8 @@ PLANNED_TOLERANCE_DEG = 1.0
 """How far (degrees, in joint space) a planned route may stray from the planner's path."""
 
 
-def planned_routes(focal_plane: FocalPlane, assignment, tolerance_deg: float = PLANNED_TOLERANCE_DEG,
+def planned_routes(focal_plane: FocalPlane, assignment,
+                   tolerance_deg: float = PLANNED_TOLERANCE_DEG,
                    seed: int = 0) -> dict[int, np.ndarray]:
     """Per positioner that the reverse planner brings to its target: its path from home to
     the target as waypoints ``(k, 2)``, first home and last the target exactly.
@@ -40,7 +41,9 @@ def planned_routes(focal_plane: FocalPlane, assignment, tolerance_deg: float = P
     >>> sorted(routes) == list(range(7)), routes[1][0].tolist() == plane.home_poses[1].tolist()
     (True, True)
     """
-    from models.hybrid import simulate   # the planner is heavy; only this function needs it
+    # imported here: the planner places what it gives up with the coordination supervisor,
+    # which imports this module
+    from models.hybrid import simulate
 
     if tolerance_deg <= 0:
         raise ValueError(f"tolerance_deg must be positive, got {tolerance_deg}")

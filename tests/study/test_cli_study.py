@@ -104,6 +104,19 @@ def test_states_with_the_route_model_records_every_scenario(tmp_path):
     assert json.loads((out / "config.json").read_text())["model"] == "routes"
 
 
+def test_states_with_planned_routes_records_them_and_needs_the_route_model(tmp_path):
+    out = tmp_path / "planned"
+    fibersct("states", "--populations", 3, "--scenarios", 1, "--assigners", "optimal",
+             "--model", "routes", "--planned-routes", "--jobs", 1, "--out", out)
+    (record,) = read_results(out)
+    assert record["status"] in ("ok", "empty")
+    assert json.loads((out / "config.json").read_text())["planned_routes"] is True
+    process = fibersct("states", "--populations", 3, "--scenarios", 1, "--planned-routes",
+                       "--out", tmp_path / "path", check=False)
+    assert process.returncode == 2 and "routes model" in process.stderr
+    assert "Traceback" not in process.stderr
+
+
 def test_reverse_hybrid_of_the_assignment_as_it_is_runs(tmp_path):
     """The paper's protocol keeps colliding final poses; reverse planning used to refuse
     them with a ValueError on its first task."""
