@@ -48,6 +48,7 @@ def planned_routes(focal_plane: FocalPlane, assignment,
     if tolerance_deg <= 0:
         raise ValueError(f"tolerance_deg must be positive, got {tolerance_deg}")
     result = simulate(focal_plane, assignment, seed=seed, direction="reverse", record=True)
+    assert result.trajectory is not None       # (record=True keeps it)
     home = np.asarray(focal_plane.home_poses, dtype=float)
     routes = {}
     for i in np.flatnonzero(result.converged).tolist():
