@@ -227,9 +227,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         function ``(i, home_pose, target_pose) -> [waypoint sequences]``; positioners
         missing from a dict get :func:`~models.automata.default_routes`. ``"planned"``: the
         default routes, and where a pair blocks on them, the reverse hybrid planner's path
-        as one route more for each positioner of every blocking pair
-        (:mod:`models.planned_routes`; the planner runs only then, free positioners at
-        home), synthesized again.
+        as one route more for each positioner of every blocking pair (or of a component
+        without a complete coordination; :mod:`models.planned_routes`, the planner runs
+        only then, free positioners at home), synthesized again.
     still_poses : array_like, optional
         One pose per positioner of the plane: where the unassigned ones stand still (default
         home). A plan for a few positioners while the others wait at their targets.
@@ -395,8 +395,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
 
 def _with_planned_routes(focal_plane, assignment, routes: str, still_poses, model: str,
                          options: dict) -> CoordinationResult:
-    """``routes="planned"``: the default routes first; where pairs block on them, the
-    planner's path as a route more for their positioners, and the synthesis again."""
+    """``routes="planned"``: the default routes first; where pairs block on them (or a
+    component has no complete coordination), the planner's path as a route more for their
+    positioners, and the synthesis again."""
     if routes != "planned":
         raise ValueError(f"routes must be a dict, a function or 'planned', got {routes!r}")
     if model != "routes":
@@ -405,9 +406,11 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses, mode
         raise ValueError("routes='planned' plans with the free positioners at home: "
                          "still_poses cannot be given")
     first = coordination_supervisor(focal_plane, assignment, **options)
-    if not first.blocking_pairs:
+    members = sorted({i for pair in first.blocking_pairs for i in pair}
+                     | {i for c in first.components if c.status == "empty"
+                        for i in c.positioners})
+    if not members:
         return first
-    members = sorted({i for pair in first.blocking_pairs for i in pair})
     planned = planned_routes(focal_plane, assignment)
     return coordination_supervisor(focal_plane, assignment,
                                    routes=with_planned_routes(planned, members), **options)
