@@ -135,7 +135,7 @@ def main(argv=None) -> int:
         for model in MODELS:
             mine = [r for r in rows if r["n"] == n and r["model"] == model]
             ok = [r for r in mine if r["status"] == "ok"]
-            ratios = [r["ratio"] for r in ok]
+            ratios = [r["ratio"] for r in ok if "ratio" in r]   # (a plan may overrun)
             complete = [r for r in mine if r["hybrid_complete"]]
             ratio = (f"{statistics.median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f})"
                      if ratios else "—")
