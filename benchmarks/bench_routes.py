@@ -13,8 +13,9 @@ sequential duration and the collisions of its continuous replay.
 Beside them, the reverse hybrid planner on the same plane: how many it brings to their
 targets and its plan length.
 
-Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 50`` (about 5 minutes here) or
-``--sizes 19 --seeds 10 --budget 120``; ``--markdown FILE`` saves the table and summary.
+Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 20 --budget 60`` (about 15
+minutes here, with another benchmark on the second core) or ``--sizes 19 --seeds 5 --budget
+300`` (about half an hour for two models); ``--markdown FILE`` saves the table and summary.
 """
 
 from __future__ import annotations
