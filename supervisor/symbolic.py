@@ -25,6 +25,7 @@ import tempfile
 import time
 from collections import defaultdict
 from collections.abc import Sequence
+from functools import cached_property
 
 import numpy as np
 
@@ -385,7 +386,6 @@ class SymbolicSupervisor:
         p = self._problem
         distance = [_distance_to_marked(a) for a in self.components]
         share = max((len(ks) for ks in p.owners.values()), default=1)
-        moves = [_moves_by_state(a) for a in self.components]
         member: dict[tuple, bool] = {}
 
         def inside(state: tuple) -> bool:
@@ -419,7 +419,7 @@ class SymbolicSupervisor:
             expansions += 1
             if max_expansions is not None and expansions > max_expansions:
                 return None
-            for event, nxt in self._steps(state, moves):
+            for event, nxt in self._steps(state):
                 if depth + 1 < best.get(nxt, math.inf) and inside(nxt):
                     h = bound(nxt)
                     if h == math.inf:
@@ -429,13 +429,18 @@ class SymbolicSupervisor:
                                            lag(state, nxt), len(came), nxt))
         raise ValueError("no marked state is reachable")
 
-    def _steps(self, state: tuple, moves):
+    @cached_property
+    def _moves(self) -> list[list[list[tuple[str, int]]]]:
+        """Per component and state, its outgoing (event name, next state) pairs."""
+        return [_moves_by_state(a) for a in self.components]
+
+    def _steps(self, state: tuple):
         """The events enabled in ``state`` by every component that has them, with the next
         state."""
         p = self._problem
         shared = set()
         for k, x in enumerate(state):
-            for event, destination in moves[k][x]:
+            for event, destination in self._moves[k][x]:
                 owners = p.owners[event]
                 if len(owners) == 1:
                     yield event, state[:k] + (destination,) + state[k + 1:]
@@ -476,38 +481,32 @@ class SymbolicSupervisor:
                     owner.append(g)
             if covered[-1] == before:
                 raise ValueError("no marked state is reachable")
-        moves = [_moves_by_state(a) for a in self.components]
         state = tuple(int(a.init) for a in self.components)
         events: list[str] = []
         for t in range(len(owner) - 1, -1, -1):
             if not self._member(state, covered[t]):
-                walked = self._walk(state, owner[t], covered[t], moves)
+                walked = self._walk(state, owner[t], covered[t])
                 if walked is None:
                     return self._layered_string()
                 state, steps = walked
                 events += steps
         return events
 
-    def _walk(self, state: tuple, group: _Group, goal, moves):
+    def _walk(self, state: tuple, group: _Group, goal):
         """The fewest moves of ``group`` from ``state`` into ``goal`` (a BDD), through states
         of the supervisor: ``(end state, events)``, or None."""
         names = set(group.events)
-        came: dict[tuple, tuple | None] = {state: None}
+        came: dict[tuple, tuple] = {state: (None, None)}
         layer = [state]
         while layer:
             following = []
             for here in layer:
-                for event, nxt in self._steps(here, moves):
+                for event, nxt in self._steps(here):
                     if event not in names or nxt in came or not self._member(nxt):
                         continue
                     came[nxt] = (here, event)
                     if self._member(nxt, goal):
-                        steps = []
-                        link = came[nxt]
-                        while link is not None:
-                            steps.append(link[1])
-                            link = came[link[0]]
-                        return nxt, steps[::-1]
+                        return nxt, _unwound(came, nxt)
                     following.append(nxt)
             layer = following
         return None
@@ -879,7 +878,6 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
     every = [g.relation for g in groups]
     uncontrollable = [g.uncontrollable for g in groups]
     closed_every = problem.closed = [transitive(g, r) for g, r in zip(groups, every)]
-    closed_uncontrollable = [transitive(g, r) for g, r in zip(groups, uncontrollable)]
 
     def forward_closed(states) -> bool:
         return all((_image(bdd, enc, g.components, g.relation, states) & ~states) == bdd.false
@@ -903,6 +901,7 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
         reach = bdd.false
     if goal != "supcon":
         return SymbolicSupervisor(problem, reach, time.perf_counter() - started)
+    closed_uncontrollable = [transitive(g, r) for g, r in zip(groups, uncontrollable)]
     good = reach
     for condition in bad:
         good &= ~condition
