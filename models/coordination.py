@@ -275,7 +275,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     True
     """
     if isinstance(routes, str):
-        return _with_planned_routes(focal_plane, assignment, routes, still_poses, model,
+        return _with_planned_routes(focal_plane, assignment, routes, still_poses,
                                     dict(resolution_deg=resolution_deg, model=model,
                                          max_states=max_states, engine=engine,
                                          max_nodes=max_nodes, order=order,
@@ -393,15 +393,16 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                               blocking_pairs=blocking)
 
 
-def _with_planned_routes(focal_plane, assignment, routes: str, still_poses, model: str,
+def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
                          options: dict) -> CoordinationResult:
     """``routes="planned"``: the default routes first; where pairs block on them (or a
     component has no complete coordination), the planner's path as a route more for their
     positioners, and the synthesis again."""
     if routes != "planned":
         raise ValueError(f"routes must be a dict, a function or 'planned', got {routes!r}")
-    if model != "routes":
-        raise ValueError(f"routes='planned' needs model='routes', got model={model!r}")
+    if options["model"] != "routes":
+        raise ValueError(f"routes='planned' needs model='routes', got "
+                         f"model={options['model']!r}")
     if still_poses is not None:
         raise ValueError("routes='planned' plans with the free positioners at home: "
                          "still_poses cannot be given")
