@@ -22,7 +22,9 @@ from supervisor.languages import (
     union,
 )
 from supervisor.minimization import minimize
-from supervisor.observation import is_normal, observable_events
+from supervisor.observability import is_observable, observability_violation
+from supervisor.observation import is_normal, observable_events, supconnorm, supnorm
+from supervisor.observer import is_observer, observer_violation
 from supervisor.projection import project
 from supervisor.reachability import accessible, coaccessible, trim
 from supervisor.synthesis import is_controllable, is_nonblocking, supcon
@@ -32,6 +34,8 @@ __all__ = [
     "is_controllable", "is_nonblocking", "minimize", "language_equal", "language_included",
     "project", "complement", "prefix_closure", "union", "concatenation", "kleene_star",
     "determinize", "isomorphic", "isomorphism_map", "is_normal", "observable_events",
+    "supnorm", "supconnorm", "is_observer", "observer_violation", "is_observable",
+    "observability_violation",
     "read_gen", "write_gen", "to_json",
     "from_json",
     "to_dot",

@@ -149,6 +149,7 @@ class Automaton:
         *,
         states: Iterable[Hashable] | None = None,
         name: str = "",
+        unobservable: Iterable[Hashable] = (),
     ) -> Automaton:
         """Build an automaton from ``(source, event, destination)`` triples.
 
@@ -174,6 +175,9 @@ class Automaton:
             are numbered in order of first appearance starting with ``init``.
         name : str
             A name carried into files and drawings.
+        unobservable : iterable of events
+            Events a supervisor cannot see (:mod:`supervisor.observation`); every other
+            event is observable.
 
         Raises
         ------
@@ -196,6 +200,7 @@ class Automaton:
                                      ("controllable", controllable, "events"),
                                      ("events", events, "events"),
                                      ("uncontrollable", uncontrollable, "events"),
+                                     ("unobservable", unobservable, "events"),
                                      ("states", states, "states")):
             if isinstance(value, (str, bytes)):  # "ab" would silently mean events a and b
                 raise ModelError(f"{option}={value!r} is a string, not a list of {items}: "
@@ -241,7 +246,8 @@ class Automaton:
             event_list = list(dict.fromkeys(
                 [str(t[1]) for t in triples] + controllable_names + uncontrollable_names))
         event_index = {e: i for i, e in enumerate(event_list)}
-        for e in controllable_names + uncontrollable_names:
+        hidden = [str(e) for e in unobservable]
+        for e in controllable_names + uncontrollable_names + hidden:
             if e not in event_index:
                 raise ModelError(f"event {e!r} is declared but not in events")
 
@@ -255,8 +261,10 @@ class Automaton:
         flags[[event_index[e] for e in controllable_names]] = True
         identity = state_list == list(range(n))
         labels = None if identity else [str(s) for s in state_list]
+        observable = np.ones(len(event_list), dtype=bool)
+        observable[[event_index[e] for e in hidden]] = False
         return cls(n, event_list, flags, src, event, dst, marked_mask, index[init],
-                   state_labels=labels, name=name)
+                   state_labels=labels, name=name, observable=observable)
 
     @classmethod
     def empty(cls, events: Sequence[str] = (), controllable: ArrayLike = (), *,

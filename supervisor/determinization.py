@@ -24,7 +24,9 @@ SILENT = None
 """The event of a silent (ε) transition in :func:`determinize`'s input."""
 
 
-def _closure_of(silent: dict[int, list[int]]):
+def silent_closure(silent: dict[int, list[int]]):
+    """The function mapping a set of states to the states its silent moves reach (itself
+    included), as a frozenset."""
     def closure(states: Iterable[int]) -> frozenset[int]:
         seen = set(states)
         stack = list(seen)
@@ -46,7 +48,7 @@ def subsets(init_states: Iterable[int], moves: dict[int, list[tuple[int, int]]],
     ``event_flags``: the observable and forcible flags of ``names``
     (:meth:`Automaton.event_flags`)."""
     event_flags = event_flags or {}
-    closure = _closure_of(silent)
+    closure = silent_closure(silent)
     start = closure(init_states)
     if not start:
         return Automaton.empty(names, flags, **event_flags)

@@ -1,0 +1,151 @@
+"""Observability (Lin and Wonham): whether a supervisor that sees only the observable events
+can still enforce a language.
+
+``K`` is *observable* with respect to the plant, its observable events and its controllable
+events when two strings of ``K̄`` that look the same never need different control or marking
+decisions: for ``s, s' ∈ K̄`` with ``P(s) = P(s')`` and a controllable ``σ``, ``sσ ∈ K̄`` and
+``s'σ ∈ L(plant)`` give ``s'σ ∈ K̄``; and ``s ∈ K``, ``s' ∈ K̄ ∩ Lm(plant)`` give ``s' ∈ K``.
+A controllable and observable ``K`` (closed under ``Lm``) is exactly what a partially
+observing supervisor can achieve; normal languages are observable, not conversely.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from supervisor.automaton import Automaton
+from supervisor.composition import sync
+from supervisor.errors import ModelError
+from supervisor.reachability import accessible, trim
+
+__all__ = ["ObservabilityViolation", "is_observable", "observability_violation"]
+
+
+class ObservabilityViolation(NamedTuple):
+    """Two strings of ``K̄`` that look the same, and the decision they disagree on: the
+    controllable ``event`` that ``first`` may continue with and ``second`` may not although
+    the plant allows it, or, with ``event`` ``None``, ``first`` in ``K`` and ``second`` a
+    marked plant string outside ``K``."""
+
+    first: tuple[str, ...]
+    second: tuple[str, ...]
+    event: str | None
+
+
+def is_observable(plant: Automaton, candidate: Automaton, closed: bool = False) -> bool:
+    """Whether ``K = Lm(plant) ∩ Lm(candidate)`` (``L(plant) ∩ L(candidate)`` with
+    ``closed``, which drops the marking condition) is observable with respect to the plant,
+    its observable and its controllable events.
+
+    Examples
+    --------
+    The plant may do an unobservable ``u`` before the controllable ``a``; the spec allows
+    ``a`` only without ``u``. Both look alike when ``a`` is decided:
+
+    >>> plant = Automaton.from_transitions([(0, "u", 1), (0, "a", 2), (1, "a", 3)], 0,
+    ...                                    [0, 1, 2, 3], ["a"], unobservable=["u"])
+    >>> spec = Automaton.from_transitions([(0, "u", 1), (0, "a", 2)], 0, [0, 1, 2], ["a"])
+    >>> is_observable(plant, spec)
+    False
+    >>> observability_violation(plant, spec)
+    ObservabilityViolation(first=(), second=('u',), event='a')
+    """
+    return observability_violation(plant, candidate, closed) is None
+
+
+def observability_violation(plant: Automaton, candidate: Automaton,
+                            closed: bool = False) -> ObservabilityViolation | None:
+    """A pair of look-alike strings that breaks observability, or ``None``.
+
+    The search runs over pairs of states of the automaton of ``K`` reached by two strings
+    with the same projection: an unobservable event moves one of them, an observable one
+    both. Each pair is visited once; the strings are shortest.
+    """
+    outside = [e for e in candidate.events if e not in plant.events]
+    if outside:
+        raise ModelError(f"the candidate uses events outside the plant alphabet: {outside}")
+    language = sync(plant, candidate)
+    language = accessible(_all_marked(language)) if closed else trim(language)
+    if language.n_states == 0:
+        return None
+    plant_state = language.state_tuples()[:, 0]
+    table = language.table(plant.events)
+    plant_table = plant.table(plant.events)
+    marked = language.marked if not closed else np.ones(language.n_states, dtype=bool)
+    check = _Decisions(table, plant_table, plant_state, marked, plant, closed)
+    return _search(table, plant.observable, check, plant.events, language.init)
+
+
+def _all_marked(automaton: Automaton) -> Automaton:
+    return Automaton(automaton.n_states, automaton.events, automaton.controllable,
+                     automaton.src, automaton.event, automaton.dst,
+                     np.ones(automaton.n_states, dtype=bool), automaton.init, presorted=True,
+                     check=False, product_states=automaton.product_states)
+
+
+class _Decisions:
+    """The two conditions at a pair of states ``(x, y)`` of ``K``'s automaton."""
+
+    def __init__(self, table, plant_table, plant_state, marked, plant, closed):
+        self.table, self.plant_table, self.plant_state = table, plant_table, plant_state
+        self.marked, self.plant_marked, self.closed = marked, plant.marked, closed
+        self.controllable = np.flatnonzero(plant.controllable)
+
+    def disagree(self, x: int, y: int) -> int | None:
+        """The event index the pair disagrees on, ``-1`` for marking, ``None`` if none."""
+        c = self.controllable
+        wrong = c[(self.table[x, c] >= 0) & (self.table[y, c] < 0)
+                  & (self.plant_table[self.plant_state[y], c] >= 0)]
+        if wrong.size:
+            return int(wrong[0])
+        if (not self.closed and self.marked[x] and not self.marked[y]
+                and self.plant_marked[self.plant_state[y]]):
+            return -1
+        return None
+
+
+def _search(table, observable, check: _Decisions, names,
+            init: int) -> ObservabilityViolation | None:
+    n_events = table.shape[1]
+    start = (init, init)
+    parent: dict[tuple[int, int], tuple | None] = {start: None}
+    queue = [start]
+    for pair in queue:
+        found = check.disagree(*pair)
+        if found is not None:
+            first, second = _strings(parent, pair, names)
+            return ObservabilityViolation(first, second, None if found < 0 else names[found])
+        x, y = pair
+        for e in range(n_events):
+            for nxt, moved in _moves(table, observable[e], x, y, e):
+                if nxt not in parent:
+                    parent[nxt] = (pair, e, moved)
+                    queue.append(nxt)
+    return None
+
+
+def _moves(table, observable: bool, x: int, y: int, e: int):
+    """The pairs one event leads to, each with who moved (0 first, 1 second, 2 both)."""
+    dx, dy = table[x, e], table[y, e]
+    if observable:
+        if dx >= 0 and dy >= 0:
+            yield (int(dx), int(dy)), 2
+        return
+    if dx >= 0:
+        yield (int(dx), y), 0
+    if dy >= 0:
+        yield (x, int(dy)), 1
+
+
+def _strings(parent, pair, names) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    first: list[str] = []
+    second: list[str] = []
+    while parent[pair] is not None:
+        pair, e, moved = parent[pair]
+        if moved != 1:
+            first.append(names[e])
+        if moved != 0:
+            second.append(names[e])
+    return tuple(reversed(first)), tuple(reversed(second))
