@@ -27,6 +27,7 @@ from supervisor.observation import is_normal, observable_events, supconnorm, sup
 from supervisor.observer import is_observer, observer_violation
 from supervisor.projection import project
 from supervisor.reachability import accessible, coaccessible, trim
+from supervisor.reduction import localize, supreduce
 from supervisor.synthesis import is_controllable, is_nonblocking, supcon
 
 __all__ = [
@@ -35,7 +36,7 @@ __all__ = [
     "project", "complement", "prefix_closure", "union", "concatenation", "kleene_star",
     "determinize", "isomorphic", "isomorphism_map", "is_normal", "observable_events",
     "supnorm", "supconnorm", "is_observer", "observer_violation", "is_observable",
-    "observability_violation",
+    "observability_violation", "supreduce", "localize",
     "read_gen", "write_gen", "to_json",
     "from_json",
     "to_dot",

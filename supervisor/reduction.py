@@ -1,0 +1,247 @@
+"""Supervisor reduction (Su and Wonham) and localization (Cai and Wonham).
+
+A supervisor computed by :func:`~supervisor.synthesis.supcon` remembers the plant's state as
+well as the spec's; the *control* it exerts depends on far less. Reduction merges states of
+the closed loop that never need different decisions:
+
+- the *control data* of a closed-loop state ``x``: ``E(x)``, the events it enables; ``D(x)``,
+  the events the plant allows there and the supervisor disables; ``M(x)``, whether it is
+  marked, and ``T(x)``, whether the plant is marked there;
+- two states are *control consistent* when neither enables what the other disables, and
+  they do not disagree on marking where the plant marks both;
+- a *control congruence* is a partition into cells of pairwise consistent states whose
+  successors under each event fall in one cell. Its quotient is a supervisor with the same
+  closed loop: ``L(plant) ∩ L(R) = L(S)`` and ``Lm(plant) ∩ Lm(R) = Lm(S)`` — *control
+  equivalent*.
+
+Finding the smallest congruence is NP-hard; :func:`supreduce` merges greedily, state pairs in
+order, each merge followed through the successors and undone when it meets an inconsistency
+(Su and Wonham's algorithm). :func:`localize` runs the same reduction once per plant
+component, consistent only for that component's controllable events: one local controller
+per agent, which together are control equivalent to the supervisor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from supervisor.automaton import Automaton
+from supervisor.composition import sync
+from supervisor.errors import ModelError
+from supervisor.reachability import accessible
+
+__all__ = ["localize", "supreduce"]
+
+
+def supreduce(plant: Automaton, supervisor: Automaton,
+              max_states: int | None = None) -> Automaton:
+    """A small supervisor control equivalent to ``supervisor`` for ``plant`` (TCT's
+    ``supreduce``, libFAUDES's ``SupReduce``).
+
+    Parameters
+    ----------
+    plant : Automaton
+    supervisor : Automaton
+        Any supervisor over (a part of) the plant's alphabet; usually
+        ``supcon(plant, spec)``.
+    max_states : int, optional
+        Bound the closed loop built first (:class:`StateLimitError`).
+
+    Returns
+    -------
+    Automaton
+        ``R`` with ``sync(plant, R)`` equal to ``sync(plant, supervisor)`` in both languages.
+        Its states are cells of closed-loop states (``state_labels`` name their smallest
+        member).
+
+    Examples
+    --------
+    Wonham's small factory: two machines and a one-slot buffer between them. The supervisor
+    keeps 6 states of plant and buffer; the control needs only whether the buffer is full:
+
+    >>> from supervisor import supcon
+    >>> m1 = Automaton.from_transitions([(0, "a1", 1), (1, "b1", 0)], 0, [0], ["a1"])
+    >>> m2 = Automaton.from_transitions([(0, "a2", 1), (1, "b2", 0)], 0, [0], ["a2"])
+    >>> buffer = Automaton.from_transitions([(0, "b1", 1), (1, "a2", 0)], 0, [0], ["a2"])
+    >>> plant = sync(m1, m2)
+    >>> sup = supcon(plant, buffer)
+    >>> sup.n_states, supreduce(plant, sup).n_states
+    (6, 2)
+    """
+    loop = _closed_loop(plant, supervisor, max_states)
+    if loop.n_states == 0:
+        return loop
+    data = _control_data(plant, loop, np.ones(len(plant.events), dtype=bool))
+    return _quotient(loop, _congruence(loop, *data), loop.events)
+
+
+def localize(components: Sequence[Automaton], supervisor: Automaton,
+             max_states: int | None = None) -> list[Automaton]:
+    """One local controller per plant component, together control equivalent to
+    ``supervisor`` (Cai and Wonham's supervisor localization).
+
+    Controller ``k`` is a reduction consistent only for the controllable events of component
+    ``k``: it decides those and nothing else. Its alphabet is those events and the events
+    that change its state; every other event leaves it where it is (it does not observe them).
+    Plant ``sync(components)`` with every controller equals plant with the supervisor, in both
+    languages.
+
+    Examples
+    --------
+    In the small factory, machine 1 only needs to know whether the buffer is empty, and its
+    controller sees ``b1`` (it fills the buffer) and ``a2`` (it empties it):
+
+    >>> from supervisor import supcon
+    >>> m1 = Automaton.from_transitions([(0, "a1", 1), (1, "b1", 0)], 0, [0], ["a1"])
+    >>> m2 = Automaton.from_transitions([(0, "a2", 1), (1, "b2", 0)], 0, [0], ["a2"])
+    >>> buffer = Automaton.from_transitions([(0, "b1", 1), (1, "a2", 0)], 0, [0], ["a2"])
+    >>> local = localize([m1, m2], supcon(sync(m1, m2), buffer))
+    >>> [(c.n_states, c.events) for c in local]
+    [(2, ('a1', 'b1', 'a2')), (2, ('b1', 'a2'))]
+    """
+    components = list(components)
+    if not components:
+        raise ModelError("localize needs at least one plant component")
+    plant = sync(components) if len(components) > 1 else components[0]
+    loop = _closed_loop(plant, supervisor, max_states)
+    controllers = []
+    for k, component in enumerate(components):
+        own = np.array([plant.controllable[i] and e in component.events
+                        for i, e in enumerate(plant.events)], dtype=bool)
+        if loop.n_states == 0:
+            controllers.append(loop.renamed(f"LOC{k}"))
+            continue
+        cells = _congruence(loop, *_control_data(plant, loop, own))
+        controllers.append(_observing(_quotient(loop, cells, loop.events), own, plant)
+                           .renamed(f"LOC{k}"))
+    return controllers
+
+
+def _closed_loop(plant: Automaton, supervisor: Automaton, max_states) -> Automaton:
+    outside = [e for e in supervisor.events if e not in plant.events]
+    if outside:
+        raise ModelError(f"the supervisor uses events outside the plant alphabet: {outside}")
+    loop = accessible(sync(plant, supervisor, max_states=max_states))
+    if loop.n_states and loop.events != plant.events:
+        raise ModelError("the closed loop's alphabet differs from the plant's")  # defensive
+    return loop
+
+
+def _control_data(plant: Automaton, loop: Automaton, decided: np.ndarray):
+    """Per closed-loop state: enabled and disabled events as bitmasks (only the events
+    ``decided`` count), whether it is marked, whether the plant is marked there."""
+    at = loop.state_tuples()[:, 0]
+    table = loop.table()
+    allowed = plant.table(loop.events)[at] >= 0
+    weights = [1 << k for k in range(len(loop.events))]
+    enabled = [_bits(row, weights) for row in ((table >= 0) & decided)]
+    disabled = [_bits(row, weights) for row in (allowed & (table < 0) & decided)]
+    plant_marked = plant.marked[at]
+    return enabled, disabled, loop.marked & plant_marked, ~loop.marked & plant_marked
+
+
+def _bits(row: np.ndarray, weights: list[int]) -> int:
+    return sum(w for w, on in zip(weights, row.tolist()) if on)
+
+
+def _congruence(loop: Automaton, enabled, disabled, marked, unmarked) -> np.ndarray:
+    """The cell of every closed-loop state: greedy merges of consistent states, each
+    followed through the successors and undone on an inconsistency."""
+    cells = _Cells(loop, enabled, disabled, marked, unmarked)
+    n = loop.n_states
+    for i in range(n):
+        if cells.cell[i] != i:          # not the first state of its cell
+            continue
+        for j in range(i + 1, n):
+            if cells.cell[j] == j and cells.cell[i] != cells.cell[j]:
+                cells.try_merge(i, j)
+    return np.array(cells.cell, dtype=np.int64)
+
+
+class _Cells:
+    """A partition of the closed loop's states with each cell's control data and successors,
+    merged with an undo log."""
+
+    def __init__(self, loop: Automaton, enabled, disabled, marked, unmarked):
+        n = loop.n_states
+        self.cell = list(range(n))
+        self.members = [[x] for x in range(n)]
+        self.enabled, self.disabled = list(enabled), list(disabled)
+        self.marked, self.unmarked = marked.tolist(), unmarked.tolist()
+        table = loop.table()
+        self.successor = [{e: int(d) for e, d in enumerate(row.tolist()) if d >= 0}
+                          for row in table]
+
+    def _clash(self, a: int, b: int) -> bool:
+        return bool((self.enabled[a] & self.disabled[b]) or (self.enabled[b] & self.disabled[a])
+                    or (self.marked[a] and self.unmarked[b])
+                    or (self.marked[b] and self.unmarked[a]))
+
+    def try_merge(self, x: int, y: int) -> bool:
+        log: list[tuple] = []
+        pending = [(x, y)]
+        while pending:
+            p, q = pending.pop()
+            a, b = self.cell[p], self.cell[q]
+            if a == b:
+                continue
+            if self._clash(a, b):
+                self._undo(log)
+                return False
+            if a > b:
+                a, b = b, a                 # the cell keeps its smallest member's number
+            log.append((a, b, len(self.members[a]), self.enabled[a], self.disabled[a],
+                        self.marked[a], self.unmarked[a], dict(self.successor[a])))
+            for m in self.members[b]:
+                self.cell[m] = a
+            self.members[a].extend(self.members[b])
+            self.enabled[a] |= self.enabled[b]
+            self.disabled[a] |= self.disabled[b]
+            self.marked[a] = self.marked[a] or self.marked[b]
+            self.unmarked[a] = self.unmarked[a] or self.unmarked[b]
+            for e, t in self.successor[b].items():
+                if e in self.successor[a]:
+                    pending.append((self.successor[a][e], t))
+                else:
+                    self.successor[a][e] = t
+        return True
+
+    def _undo(self, log: list[tuple]) -> None:
+        for a, b, size, enabled, disabled, marked, unmarked, successor in reversed(log):
+            for m in self.members[a][size:]:
+                self.cell[m] = b
+            del self.members[a][size:]
+            self.enabled[a], self.disabled[a] = enabled, disabled
+            self.marked[a], self.unmarked[a] = marked, unmarked
+            self.successor[a] = successor
+
+
+def _quotient(loop: Automaton, cells: np.ndarray, events) -> Automaton:
+    """The automaton of the cells: a transition where a member has one."""
+    firsts, number = np.unique(cells, return_inverse=True)
+    triples = np.unique(np.stack([number[loop.src], loop.event, number[loop.dst]], axis=1),
+                        axis=0)
+    marked = np.zeros(firsts.size, dtype=bool)
+    np.logical_or.at(marked, number, loop.marked)
+    return Automaton(firsts.size, events, loop.controllable, triples[:, 0], triples[:, 1],
+                     triples[:, 2], marked, int(number[loop.init]),
+                     state_labels=[f"x{f}" for f in firsts.tolist()], **loop.event_flags())
+
+
+def _observing(controller: Automaton, own: np.ndarray, plant: Automaton) -> Automaton:
+    """``controller`` over its own controllable events and the events that change its state:
+    the others only self-loop, so it need not see them."""
+    moves = controller.src != controller.dst
+    keep = own.copy()
+    keep[np.unique(controller.event[moves])] = True
+    kept = np.flatnonzero(keep)
+    new = np.full(len(controller.events), -1, dtype=np.int64)
+    new[kept] = np.arange(kept.size)
+    edge = keep[controller.event]
+    return Automaton(controller.n_states, tuple(controller.events[i] for i in kept),
+                     controller.controllable[kept], controller.src[edge],
+                     new[controller.event[edge]], controller.dst[edge], controller.marked,
+                     controller.init, state_labels=controller.state_labels,
+                     **controller.event_flags(kept))
