@@ -22,6 +22,7 @@ from supervisor.languages import (
     union,
 )
 from supervisor.minimization import minimize
+from supervisor.modular import LocalModular, is_nonconflicting, local_modular_supcon
 from supervisor.observability import is_observable, observability_violation
 from supervisor.observation import is_normal, observable_events, supconnorm, supnorm
 from supervisor.observer import is_observer, observer_violation
@@ -36,7 +37,8 @@ __all__ = [
     "project", "complement", "prefix_closure", "union", "concatenation", "kleene_star",
     "determinize", "isomorphic", "isomorphism_map", "is_normal", "observable_events",
     "supnorm", "supconnorm", "is_observer", "observer_violation", "is_observable",
-    "observability_violation", "supreduce", "localize",
+    "observability_violation", "supreduce", "localize", "is_nonconflicting",
+    "local_modular_supcon", "LocalModular",
     "read_gen", "write_gen", "to_json",
     "from_json",
     "to_dot",
