@@ -35,14 +35,16 @@ from supervisor.reachability import accessible
 __all__ = ["localize", "supreduce"]
 
 
-def supreduce(plant: Automaton, supervisor: Automaton,
+def supreduce(plant: Automaton | Sequence[Automaton], supervisor: Automaton,
               max_states: int | None = None) -> Automaton:
     """A small supervisor control equivalent to ``supervisor`` for ``plant`` (TCT's
     ``supreduce``, libFAUDES's ``SupReduce``).
 
     Parameters
     ----------
-    plant : Automaton
+    plant : Automaton or list of Automaton
+        The plant, or its components: their product is never built, only the closed loop
+        (as large as the supervisor).
     supervisor : Automaton
         Any supervisor over (a part of) the plant's alphabet; usually
         ``supcon(plant, spec)``.
@@ -70,10 +72,11 @@ def supreduce(plant: Automaton, supervisor: Automaton,
     >>> sup.n_states, supreduce(plant, sup).n_states
     (6, 2)
     """
-    loop = _closed_loop(plant, supervisor, max_states)
+    plants = [plant] if isinstance(plant, Automaton) else list(plant)
+    loop, allowed, plant_marked = _closed_loop(plants, supervisor, max_states)
     if loop.n_states == 0:
         return loop
-    data = _control_data(plant, loop, np.ones(len(plant.events), dtype=bool))
+    data = _control_data(loop, allowed, plant_marked, np.ones(len(loop.events), dtype=bool))
     return _quotient(loop, _congruence(loop, *data), loop.events)
 
 
@@ -104,46 +107,55 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
     components = list(components)
     if not components:
         raise ModelError("localize needs at least one plant component")
-    plant = sync(components) if len(components) > 1 else components[0]
-    loop = _closed_loop(plant, supervisor, max_states)
+    loop, allowed, plant_marked = _closed_loop(components, supervisor, max_states)
     controllers = []
     for k, component in enumerate(components):
-        own = np.array([plant.controllable[i] and e in component.events
-                        for i, e in enumerate(plant.events)], dtype=bool)
+        own = np.array([loop.controllable[i] and e in component.events
+                        for i, e in enumerate(loop.events)], dtype=bool)
         if loop.n_states == 0:
             controllers.append(loop.renamed(f"LOC{k}"))
             continue
-        cells = _congruence(loop, *_control_data(plant, loop, own))
-        controllers.append(_observing(_quotient(loop, cells, loop.events), own, plant)
+        cells = _congruence(loop, *_control_data(loop, allowed, plant_marked, own))
+        controllers.append(_observing(_quotient(loop, cells, loop.events), own)
                            .renamed(f"LOC{k}"))
     return controllers
 
 
-def _closed_loop(plant: Automaton, supervisor: Automaton, max_states) -> Automaton:
-    outside = [e for e in supervisor.events if e not in plant.events]
+def _closed_loop(plants: list[Automaton], supervisor: Automaton, max_states):
+    """The closed loop, and per closed-loop state the events the plant allows (a table over
+    the loop's events) and whether the plant is marked there."""
+    known = {e for p in plants for e in p.events}
+    outside = [e for e in supervisor.events if e not in known]
     if outside:
         raise ModelError(f"the supervisor uses events outside the plant alphabet: {outside}")
-    loop = accessible(sync(plant, supervisor, max_states=max_states))
-    if loop.n_states and loop.events != plant.events:
-        raise ModelError("the closed loop's alphabet differs from the plant's")  # defensive
-    return loop
+    loop = accessible(sync([*plants, supervisor], max_states=max_states))
+    allowed = np.ones((loop.n_states, len(loop.events)), dtype=bool)
+    plant_marked = np.ones(loop.n_states, dtype=bool)
+    if loop.n_states == 0:
+        return loop, allowed, plant_marked
+    at = loop.state_tuples()
+    for k, part in enumerate(plants):
+        has = np.isin(np.array(loop.events), np.array(part.events))
+        allowed &= (part.table(loop.events)[at[:, k]] >= 0) | ~has
+        plant_marked &= part.marked[at[:, k]]
+    return loop, allowed, plant_marked
 
 
-def _control_data(plant: Automaton, loop: Automaton, decided: np.ndarray):
+def _control_data(loop: Automaton, allowed: np.ndarray, plant_marked: np.ndarray,
+                  decided: np.ndarray):
     """Per closed-loop state: enabled and disabled events as bitmasks (only the events
-    ``decided`` count), whether it is marked, whether the plant is marked there."""
-    at = loop.state_tuples()[:, 0]
+    ``decided`` count), whether it is marked, and whether it is unmarked where the plant is
+    marked."""
     table = loop.table()
-    allowed = plant.table(loop.events)[at] >= 0
-    weights = [1 << k for k in range(len(loop.events))]
-    enabled = [_bits(row, weights) for row in ((table >= 0) & decided)]
-    disabled = [_bits(row, weights) for row in (allowed & (table < 0) & decided)]
-    plant_marked = plant.marked[at]
+    enabled = _bits((table >= 0) & decided)
+    disabled = _bits(allowed & (table < 0) & decided)
     return enabled, disabled, loop.marked & plant_marked, ~loop.marked & plant_marked
 
 
-def _bits(row: np.ndarray, weights: list[int]) -> int:
-    return sum(w for w, on in zip(weights, row.tolist()) if on)
+def _bits(rows: np.ndarray) -> list[int]:
+    """Each boolean row as an integer bit set (bit ``k`` for column ``k``)."""
+    packed = np.packbits(rows, axis=1, bitorder="little")
+    return [int.from_bytes(row, "little") for row in map(bytes, packed)]
 
 
 def _congruence(loop: Automaton, enabled, disabled, marked, unmarked) -> np.ndarray:
@@ -170,9 +182,10 @@ class _Cells:
         self.members = [[x] for x in range(n)]
         self.enabled, self.disabled = list(enabled), list(disabled)
         self.marked, self.unmarked = marked.tolist(), unmarked.tolist()
-        table = loop.table()
-        self.successor = [{e: int(d) for e, d in enumerate(row.tolist()) if d >= 0}
-                          for row in table]
+        offsets = loop.offsets.tolist()
+        event, dst = loop.event.tolist(), loop.dst.tolist()
+        self.successor = [dict(zip(event[offsets[x]:offsets[x + 1]],
+                                   dst[offsets[x]:offsets[x + 1]])) for x in range(n)]
 
     def _clash(self, a: int, b: int) -> bool:
         return bool((self.enabled[a] & self.disabled[b]) or (self.enabled[b] & self.disabled[a])
@@ -230,7 +243,7 @@ def _quotient(loop: Automaton, cells: np.ndarray, events) -> Automaton:
                      state_labels=[f"x{f}" for f in firsts.tolist()], **loop.event_flags())
 
 
-def _observing(controller: Automaton, own: np.ndarray, plant: Automaton) -> Automaton:
+def _observing(controller: Automaton, own: np.ndarray) -> Automaton:
     """``controller`` over its own controllable events and the events that change its state:
     the others only self-loop, so it need not see them."""
     moves = controller.src != controller.dst

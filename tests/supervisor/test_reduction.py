@@ -109,6 +109,7 @@ def test_local_controllers_together_are_control_equivalent(case):
     event(f"supervisor empty: {sup.n_states == 0}")
     if sup.n_states:
         assert _control_equivalent(plant, sup, *local)
+        assert _control_equivalent(plant, sup, supreduce(parts, sup))   # plant as components
     else:
         assert trim(sync(plant, *local)).n_states == 0
 

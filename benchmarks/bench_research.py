@@ -1,0 +1,134 @@
+"""Reduction, localization and modular control in the DES core against libFAUDES, in one
+process, same models.
+
+Model: the machines family of ``bench_core``, a chain of N Wonham machines with one-slot
+buffers: plant P (the machines), supervisor S = supcon(P, buffers). Operations:
+
+- ``supreduce(P, S)`` — ``SupReduce``: reduced sizes side by side, each checked control
+  equivalent (the closed loop with the plant equals P ∥ S, generated and marked);
+- ``localize(machines, S)`` — no peer (libFAUDES has no localization): the largest local
+  controller and the sum of their states, checked control equivalent together;
+- ``local_modular_supcon(machines, buffers)`` — one supervisor per buffer on its two machines,
+  then the nonconflict check; the check alone against ``IsNonblocking`` of the supervisors.
+
+A row: the sizes, median seconds of ``--repeats`` runs for each, the ratio, and the peak
+resident memory each run added (``benchmarks.peer.peak_added``).
+
+Run: ``python benchmarks/bench_research.py`` (N = 3 to 6) or ``--quick`` (N = 3, 4). Writes
+``benchmarks/results/research.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.bench_core import machines_family, measure  # noqa: E402
+from benchmarks.peer import faudes, to_faudes  # noqa: E402
+from supervisor import (  # noqa: E402
+    Automaton,
+    accessible,
+    is_nonconflicting,
+    language_equal,
+    local_modular_supcon,
+    localize,
+    supcon,
+    supreduce,
+    sync,
+)
+from tests.supervisor.peer import from_faudes, lift  # noqa: E402
+
+
+def _generated(a: Automaton) -> Automaton:
+    reach = accessible(a)
+    return Automaton(reach.n_states, reach.events, reach.controllable, reach.src, reach.event,
+                     reach.dst, np.ones(reach.n_states, dtype=bool), reach.init)
+
+
+def control_equivalent(plant: Automaton, supervisor: Automaton, *controllers) -> bool:
+    ours, theirs = sync(plant, *controllers), sync(plant, supervisor)
+    return (language_equal(ours, theirs)
+            and language_equal(_generated(ours), _generated(theirs)))
+
+
+def reduction_rows(n: int, plant, sup, machines, args) -> list[str]:
+    fp, fs = to_faudes(plant), lift(to_faudes(sup), to_faudes(plant))
+    t_ours, m_ours, reduced, _ = measure(lambda: supreduce(plant, sup), args.repeats,
+                                         args.budget)
+    t_peer, m_peer, theirs, _ = measure(lambda: faudes.SupReduce(fp, fs), args.repeats,
+                                        args.budget)
+    peer = from_faudes(theirs)
+    checks = (f"{'yes' if control_equivalent(plant, sup, reduced) else 'NO'} / "
+              f"{'yes' if control_equivalent(plant, sup, peer) else 'NO'}")
+    rows = [f"| {n} | supreduce | {sup.n_states:,} | {reduced.n_states} / {peer.n_states} | "
+            f"{checks} | {t_ours:.3f} | {t_peer:.3f} | {t_peer / t_ours:.1f}× | "
+            f"{m_ours:.0f} | {m_peer:.0f} |"]
+    t_loc, m_loc, local, _ = measure(lambda: localize(machines, sup), args.repeats,
+                                     args.budget)
+    sizes = [c.n_states for c in local]
+    ok = "yes" if control_equivalent(plant, sup, *local) else "NO"
+    rows.append(f"| {n} | localize | {sup.n_states:,} | largest {max(sizes)}, sum "
+                f"{sum(sizes)} | {ok} | {t_loc:.3f} | — | — | {m_loc:.0f} | — |")
+    return rows
+
+
+def modular_rows(n: int, machines, buffers, args) -> list[str]:
+    t_mod, m_mod, result, _ = measure(lambda: local_modular_supcon(machines, buffers),
+                                      args.repeats, args.budget)
+    sups = result.supervisors
+    vector = faudes.GeneratorVector()
+    for s in sups:
+        vector.Append(to_faudes(s))
+    t_ours, m_ours, answer, _ = measure(lambda: is_nonconflicting(sups), args.repeats,
+                                        args.budget)
+    t_peer, m_peer, expected, _ = measure(lambda: bool(faudes.IsNonblocking(vector)),
+                                          args.repeats, args.budget)
+    if answer != expected or answer != result.nonconflicting:
+        raise SystemExit(f"MISMATCH nonconflict at N = {n}")
+    size = sum(s.n_states for s in sups)
+    return [f"| {n} | local_modular_supcon | {len(sups)} specs | {size} (sum) | "
+            f"{answer} | {t_mod:.3f} | — | — | {m_mod:.0f} | — |",
+            f"| {n} | is_nonconflicting | {len(sups)} supervisors | {answer} | "
+            f"{answer == expected} | {t_ours:.3f} | {t_peer:.3f} | {t_peer / t_ours:.1f}× | "
+            f"{m_ours:.0f} | {m_peer:.0f} |"]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 4, 5, 6])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--budget", type=float, default=60.0,
+                        help="a run longer than this is not repeated")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results"
+                                             / "research.md"))
+    args = parser.parse_args(argv)
+    sizes = [3, 4] if args.quick else args.sizes
+    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}; "
+             f"{date.today()}; median of {args.repeats}", "",
+             "| N | operation | operand | result (ours / libFAUDES) | checked | fibersct s | "
+             "libFAUDES s | ratio | fibersct MiB | libFAUDES MiB |",
+             "|---:|---|---:|---|---|---:|---:|---:|---:|---:|"]
+    for n in sizes:
+        machines, buffers = machines_family(n)
+        plant = sync(machines)
+        sup = supcon(plant, buffers)
+        for row in reduction_rows(n, plant, sup, machines, args) + modular_rows(
+                n, machines, buffers, args):
+            lines.append(row)
+            print(row, flush=True)
+    text = "\n".join(lines) + "\n"
+    Path(args.out).write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
