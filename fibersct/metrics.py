@@ -6,9 +6,10 @@ Every row has ``population``, ``assigner``, ``scenarios`` and, per metric, ``<me
 - both: ``assigned`` (targets the assigner gave) and ``coordinated`` (those kept for
   coordination: all of them with ``--final-collisions keep``, the clear subset with
   ``resolve``), over all scenarios;
-- ``states``: metrics ``states``, ``transitions``, ``largest_component``, ``modular_states``
-  (over the scenarios whose supervisor exists, status ``ok``; their median and percentiles are
-  taken on a log scale, the mean is the arithmetic mean, the paper's average) and
+- ``states``: metrics ``states``, ``transitions``, ``largest_component``, ``modular_states``,
+  ``reduced_states`` (over the scenarios whose supervisor exists, status ``ok``, and for
+  ``reduced_states`` was reduced; their median and percentiles are taken on a log scale, the
+  mean is the arithmetic mean, the paper's average) and
   ``synthesis_seconds`` (over all scenarios); status counts ``status_ok``, ``status_empty``,
   ``status_over_limit``.
 - ``hybrid``: ``converged`` (positioners at their targets), ``convergence_rate`` (converged
@@ -31,11 +32,12 @@ __all__ = ["LOG_METRICS", "METRICS", "STATUSES", "summarize"]
 
 METRICS = {
     "states": ("assigned", "coordinated", "states", "transitions", "largest_component",
-               "modular_states", "synthesis_seconds"),
+               "modular_states", "reduced_states", "synthesis_seconds"),
     "hybrid": ("assigned", "coordinated", "converged", "convergence_rate",
                "convergence_of_assigned", "deadlocks", "collisions"),
 }
-LOG_METRICS = frozenset({"states", "transitions", "largest_component", "modular_states"})
+LOG_METRICS = frozenset({"states", "transitions", "largest_component", "modular_states",
+                         "reduced_states"})
 STATUSES = ("ok", "empty", "over_limit")
 
 
@@ -75,7 +77,8 @@ def summarize(command: str, records) -> list[dict]:
         row = dict(population=population, assigner=assigner, scenarios=len(group))
         for metric in METRICS[command]:
             if metric in LOG_METRICS:
-                values = [r[metric] for r in group if r["status"] == "ok" and r[metric] > 0]
+                values = [r[metric] for r in group
+                          if r["status"] == "ok" and r.get(metric, 0) > 0]
             else:
                 values = [r[metric] for r in group if r.get(metric) is not None]
             for name, value in _statistics(values, metric in LOG_METRICS).items():

@@ -25,6 +25,7 @@ _COLUMNS = {
         ("states mean", "states_mean", "count"),
         ("largest comp. median", "largest_component_median", "count"),
         ("modular median", "modular_states_median", "count"),
+        ("reduced median", "reduced_states_median", "count"),
         ("synthesis s median", "synthesis_seconds_median", "seconds"),
     ],
     "hybrid": [

@@ -227,6 +227,7 @@ class StatesStudy(_Study):
             states=result.states, transitions=result.transitions,
             largest_component=result.largest_component if ok else 0,
             modular_states=result.modular_states if ok else 0,
+            reduced_states=result.reduced_states() or 0,
             components=len(result.components) if ok else 0,
             engine="+".join(engines) if engines else "none",
             bdd_nodes=max((c.nodes for c in result.components), default=0),

@@ -28,7 +28,7 @@ from models.geometry import clearance
 from models.planned_routes import planned_routes, with_planned_routes
 from models.plans import Plan, timed_plan
 from models.sweep import SWEEP_TOLERANCE_MM, step_displacement_mm
-from supervisor import Automaton, StateLimitError, supcon
+from supervisor import Automaton, StateLimitError, supcon, supreduce
 from supervisor.symbolic import NodeLimitError, cudd_available, require_cudd, symbolic_supcon
 
 __all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "Schedule",
@@ -69,6 +69,11 @@ class Schedule:
 
     def __len__(self) -> int:
         return len(self.events)
+
+
+REDUCE_UP_TO = 5_000
+"""Largest component supervisor :meth:`CoordinationResult.reduced_states` reduces (a
+3,072-state supervisor reduces in 0.1 s, a 12,529-state one in about 35 s)."""
 
 
 @dataclass
@@ -117,6 +122,18 @@ class CoordinationResult:
     @property
     def modular_states(self) -> int:
         return sum(c.states for c in self.components)
+
+    def reduced_states(self, up_to: int = REDUCE_UP_TO) -> int | None:
+        """Sum of the components' reduced supervisors (:func:`~supervisor.reduction.supreduce`
+        with the component's positioners as the plant): the states a controller needs, beside
+        the states the supervisor has. ``None`` unless the status is ``"ok"`` and every
+        component is explicit with at most ``up_to`` states (the greedy reduction costs
+        about the square of the states)."""
+        if self.status != "ok" or any(c.engine != "explicit" or c.states > up_to
+                                      for c in self.components):
+            return None
+        return sum(supreduce([self.automata[i].automaton for i in c.positioners],
+                             c.supervisor).n_states for c in self.components)
 
     def schedule(self) -> Schedule:
         """An event string from home to all-at-target (component after component): the

@@ -43,8 +43,11 @@ def _is_congruence(automaton: Automaton, block_of: np.ndarray) -> bool:
     return True
 
 
-def _moore(automaton: Automaton, block_of: np.ndarray) -> np.ndarray:
-    """Exact refinement by whole signatures (used only if the hashed refinement is not exact)."""
+def refine(automaton: Automaton, block_of: np.ndarray) -> np.ndarray:
+    """The coarsest refinement of the partition ``block_of`` (block numbers per state) in
+    which equivalent states have equivalent successors on every event: exact rounds of whole
+    signatures (minimization uses it only if the hashed refinement is not exact; supervisor
+    reduction starts from states with equal control data)."""
     table = automaton.table()
     while True:
         successor_blocks = np.where(table >= 0, block_of[np.maximum(table, 0)], -1)
@@ -164,7 +167,7 @@ def equivalence_classes(automaton: Automaton) -> np.ndarray:
         pending = piece_ids[~largest_piece]
 
     if not _is_congruence(automaton, block_of):  # a 64-bit signature collision: be exact
-        block_of = _moore(automaton, block_of)
+        block_of = refine(automaton, block_of)
     _, block_of = np.unique(block_of, return_inverse=True)
     return block_of.reshape(-1).astype(np.int64)
 

@@ -30,9 +30,14 @@ import numpy as np
 from supervisor.automaton import Automaton
 from supervisor.composition import sync
 from supervisor.errors import ModelError
+from supervisor.minimization import refine
 from supervisor.reachability import accessible
 
-__all__ = ["localize", "supreduce"]
+__all__ = ["MERGE_CHAIN_LIMIT", "localize", "supreduce"]
+
+MERGE_CHAIN_LIMIT = 10**9
+"""Cell merges one attempt may chain through the successors before it is given up (and
+undone). Giving up early only merges less: every result is still a control congruence."""
 
 
 def supreduce(plant: Automaton | Sequence[Automaton], supervisor: Automaton,
@@ -76,8 +81,8 @@ def supreduce(plant: Automaton | Sequence[Automaton], supervisor: Automaton,
     loop, allowed, plant_marked = _closed_loop(plants, supervisor, max_states)
     if loop.n_states == 0:
         return loop
-    data = _control_data(loop, allowed, plant_marked, np.ones(len(loop.events), dtype=bool))
-    return _quotient(loop, _congruence(loop, *data), loop.events)
+    decided = np.ones(len(loop.events), dtype=bool)
+    return _quotient(loop, _reduced_cells(loop, allowed, plant_marked, decided), loop.events)
 
 
 def localize(components: Sequence[Automaton], supervisor: Automaton,
@@ -93,8 +98,8 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
 
     Examples
     --------
-    In the small factory, machine 1 only needs to know whether the buffer is empty, and its
-    controller sees ``b1`` (it fills the buffer) and ``a2`` (it empties it):
+    In the small factory, machine 1 may start again once machine 2 has taken its last part:
+    its controller sees its own ``a1`` and machine 2's ``a2``, nothing else:
 
     >>> from supervisor import supcon
     >>> m1 = Automaton.from_transitions([(0, "a1", 1), (1, "b1", 0)], 0, [0], ["a1"])
@@ -102,7 +107,7 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
     >>> buffer = Automaton.from_transitions([(0, "b1", 1), (1, "a2", 0)], 0, [0], ["a2"])
     >>> local = localize([m1, m2], supcon(sync(m1, m2), buffer))
     >>> [(c.n_states, c.events) for c in local]
-    [(2, ('a1', 'b1', 'a2')), (2, ('b1', 'a2'))]
+    [(2, ('a1', 'a2')), (2, ('b1', 'a2', 'b2'))]
     """
     components = list(components)
     if not components:
@@ -115,7 +120,7 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
         if loop.n_states == 0:
             controllers.append(loop.renamed(f"LOC{k}"))
             continue
-        cells = _congruence(loop, *_control_data(loop, allowed, plant_marked, own))
+        cells = _reduced_cells(loop, allowed, plant_marked, own)
         controllers.append(_observing(_quotient(loop, cells, loop.events), own)
                            .renamed(f"LOC{k}"))
     return controllers
@@ -141,15 +146,34 @@ def _closed_loop(plants: list[Automaton], supervisor: Automaton, max_states):
     return loop, allowed, plant_marked
 
 
-def _control_data(loop: Automaton, allowed: np.ndarray, plant_marked: np.ndarray,
-                  decided: np.ndarray):
-    """Per closed-loop state: enabled and disabled events as bitmasks (only the events
-    ``decided`` count), whether it is marked, and whether it is unmarked where the plant is
-    marked."""
+def _reduced_cells(loop: Automaton, allowed: np.ndarray, plant_marked: np.ndarray,
+                   decided: np.ndarray) -> np.ndarray:
+    """The cell of every closed-loop state. States with equal control data and equivalent
+    successors are merged first, by partition refinement (exact and fast); the greedy
+    merges then run on those blocks, each block one state with its members' data."""
+    rows = _control_rows(loop, allowed, plant_marked, decided)
+    _, first = np.unique(np.packbits(rows, axis=1), axis=0, return_inverse=True)
+    blocks = refine(loop, first.reshape(-1).astype(np.int64))
+    quotient = _quotient(loop, blocks, loop.events)
+    _, member = np.unique(blocks, return_index=True)     # one state of each block, in order
+    return _congruence(quotient, *_control_data(rows[member]))[blocks]
+
+
+def _control_rows(loop: Automaton, allowed: np.ndarray, plant_marked: np.ndarray,
+                  decided: np.ndarray) -> np.ndarray:
+    """Per closed-loop state, the boolean row: enabled events, disabled events (only the
+    events ``decided``), marked, unmarked where the plant is marked."""
     table = loop.table()
-    enabled = _bits((table >= 0) & decided)
-    disabled = _bits(allowed & (table < 0) & decided)
-    return enabled, disabled, loop.marked & plant_marked, ~loop.marked & plant_marked
+    return np.concatenate([(table >= 0) & decided, allowed & (table < 0) & decided,
+                           (loop.marked & plant_marked)[:, None],
+                           (~loop.marked & plant_marked)[:, None]], axis=1)
+
+
+def _control_data(rows: np.ndarray):
+    """The control data of :func:`_control_rows` as enabled and disabled bit sets and the two
+    marking flags."""
+    m = (rows.shape[1] - 2) // 2
+    return _bits(rows[:, :m]), _bits(rows[:, m:2 * m]), rows[:, -2], rows[:, -1]
 
 
 def _bits(rows: np.ndarray) -> list[int]:
@@ -162,13 +186,15 @@ def _congruence(loop: Automaton, enabled, disabled, marked, unmarked) -> np.ndar
     """The cell of every closed-loop state: greedy merges of consistent states, each
     followed through the successors and undone on an inconsistency."""
     cells = _Cells(loop, enabled, disabled, marked, unmarked)
-    n = loop.n_states
-    for i in range(n):
-        if cells.cell[i] != i:          # not the first state of its cell
-            continue
-        for j in range(i + 1, n):
-            if cells.cell[j] == j and cells.cell[i] != cells.cell[j]:
+    firsts = list(range(loop.n_states))      # the first state of every cell, in order
+    k = 0
+    while k < len(firsts):
+        i = firsts[k]
+        for j in firsts[k + 1:]:
+            if cells.cell[j] == j and cells.cell[i] != j:
                 cells.try_merge(i, j)
+        firsts = firsts[:k + 1] + [j for j in firsts[k + 1:] if cells.cell[j] == j]
+        k += 1
     return np.array(cells.cell, dtype=np.int64)
 
 
@@ -200,7 +226,7 @@ class _Cells:
             a, b = self.cell[p], self.cell[q]
             if a == b:
                 continue
-            if self._clash(a, b):
+            if self._clash(a, b) or len(log) >= MERGE_CHAIN_LIMIT:
                 self._undo(log)
                 return False
             if a > b:

@@ -15,7 +15,15 @@ from models.automata import one_phase_abstraction, positioner_automaton, sweep_s
 from models.collisions import collision_mask, collision_spec, obstacle_spec
 from models.coordination import Schedule, coordination_supervisor, replay
 from models.segments import segment_distance
-from supervisor import Automaton, is_controllable, is_nonblocking, supcon, sync
+from supervisor import (
+    Automaton,
+    is_controllable,
+    is_nonblocking,
+    language_equal,
+    supcon,
+    supreduce,
+    sync,
+)
 from tests.models.strategies import assigned_planes
 
 PAIR = FocalPlane([[0.0, 0.0], [25.0, 0.0]])
@@ -363,3 +371,22 @@ def test_collision_mask_equals_every_capsule_pair(a0, b0, a1, b1, model, resolut
     # the polygons are inscribed in the capsules (at most 0.005 mm inside): every polygon hit
     # is a capsule hit
     assert not (_polygon_mask(p0, p1) & ~mask).any()
+
+
+# -- reduced supervisors ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("n, seed", [(3, 1), (4, 2), (5, 3)])
+def test_reduced_component_supervisors_control_the_same_closed_loop(n, seed):
+    plane = hex_focal_plane(n)
+    field, a = fully_assigned(plane, seed=seed)
+    result = coordination_supervisor(plane, a, resolution_deg=60.0)
+    if result.status != "ok":
+        assert result.reduced_states() is None
+        return
+    reduced = result.reduced_states()
+    assert reduced is not None and 0 < reduced <= result.modular_states
+    assert result.reduced_states(up_to=0) is None          # too large: not reduced
+    for c in result.components:
+        plants = [result.automata[i].automaton for i in c.positioners]
+        small = supreduce(plants, c.supervisor)
+        assert language_equal(sync(*plants, small), c.supervisor)

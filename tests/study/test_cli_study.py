@@ -71,11 +71,13 @@ def test_states_engines_give_the_same_supervisors(tmp_path):
               "--jobs", 1, "--format", "json"]
     fibersct(*common, "--engine", "explicit", "--out", tmp_path / "explicit")
     fibersct(*common, "--engine", "symbolic", "--out", tmp_path / "symbolic")
-    ignore = {"engine", "bdd_nodes"}
+    ignore = {"engine", "bdd_nodes", "reduced_states"}     # only explicit supervisors reduce
     explicit, symbolic = (
         [{k: v for k, v in r.items() if k not in ignore} for r in
          comparable(read_results(tmp_path / name))] for name in ("explicit", "symbolic"))
     assert explicit == symbolic
+    assert all(r["reduced_states"] == 0 for r in read_results(tmp_path / "symbolic"))
+    assert any(r["reduced_states"] > 0 for r in read_results(tmp_path / "explicit"))
     engines = {r["engine"] for r in read_results(tmp_path / "symbolic")}
     assert "symbolic" in engines and engines <= {"symbolic", "none"}
 
