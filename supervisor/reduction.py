@@ -98,8 +98,8 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
 
     Examples
     --------
-    In the small factory, machine 1 may start again once machine 2 has taken its last part:
-    its controller sees its own ``a1`` and machine 2's ``a2``, nothing else:
+    In the small factory, machine 1 only needs to know whether the buffer is empty, and its
+    controller sees ``b1`` (it fills the buffer) and ``a2`` (it empties it):
 
     >>> from supervisor import supcon
     >>> m1 = Automaton.from_transitions([(0, "a1", 1), (1, "b1", 0)], 0, [0], ["a1"])
@@ -107,7 +107,7 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
     >>> buffer = Automaton.from_transitions([(0, "b1", 1), (1, "a2", 0)], 0, [0], ["a2"])
     >>> local = localize([m1, m2], supcon(sync(m1, m2), buffer))
     >>> [(c.n_states, c.events) for c in local]
-    [(2, ('a1', 'a2')), (2, ('b1', 'a2', 'b2'))]
+    [(2, ('a1', 'b1', 'a2')), (2, ('b1', 'a2'))]
     """
     components = list(components)
     if not components:
@@ -153,10 +153,19 @@ def _reduced_cells(loop: Automaton, allowed: np.ndarray, plant_marked: np.ndarra
     merges then run on those blocks, each block one state with its members' data."""
     rows = _control_rows(loop, allowed, plant_marked, decided)
     _, first = np.unique(np.packbits(rows, axis=1), axis=0, return_inverse=True)
-    blocks = refine(loop, first.reshape(-1).astype(np.int64))
+    blocks = _in_state_order(refine(loop, first.reshape(-1).astype(np.int64)))
     quotient = _quotient(loop, blocks, loop.events)
-    _, member = np.unique(blocks, return_index=True)     # one state of each block, in order
+    _, member = np.unique(blocks, return_index=True)     # the first state of each block
     return _congruence(quotient, *_control_data(rows[member]))[blocks]
+
+
+def _in_state_order(blocks: np.ndarray) -> np.ndarray:
+    """The same partition, blocks numbered in the order of their first states (the greedy
+    merges keep the closed loop's breadth-first order, which they do best in)."""
+    _, first, inverse = np.unique(blocks, return_index=True, return_inverse=True)
+    rank = np.empty(first.size, dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.size)
+    return rank[inverse.reshape(-1)]
 
 
 def _control_rows(loop: Automaton, allowed: np.ndarray, plant_marked: np.ndarray,
