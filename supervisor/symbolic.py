@@ -26,8 +26,11 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from functools import cached_property
+from typing import Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import depth_first_order
 
 from supervisor.automaton import Automaton
 from supervisor.budget import format_size, memory_budget
@@ -36,6 +39,7 @@ from supervisor.errors import StateLimitError
 from supervisor.synthesis import synthesis_inputs
 
 __all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
+           "shared_event_order",
            "require_cudd", "symbolic_reachable", "symbolic_supcon"]
 
 _INSTALL = ("symbolic synthesis needs the CUDD bindings of the dd package: "
@@ -615,10 +619,11 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
         ``spec`` may be an empty list.
     order : sequence of int, optional
         The order of the components (plant components first, numbered ``0..``, then the spec
-        components) in the variable order; each component's bits are contiguous. Default: the
-        given order. For components that interact along a graph (positioners on a focal
-        plane), a breadth-first order of that graph keeps the BDDs small; the order matters
-        more than anything else (see docs/symbolic.md).
+        components) in the variable order; each component's bits are contiguous. Default:
+        :func:`shared_event_order`, components that share events close together. For
+        components that interact along a graph (positioners on a focal plane), a
+        breadth-first order of that graph keeps the BDDs small; the order matters more than
+        anything else (see docs/symbolic.md).
     reorder : bool
         Let CUDD reorder variables dynamically (sifting) while it works.
     exclusions : sequence of (k, l, forbidden)
@@ -720,6 +725,52 @@ def _nodes(progress: dict) -> int:
 _NODE_BYTES = 40
 """CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
 
+def shared_event_order(components: Sequence[Automaton],
+                       exclusions: Sequence[tuple[int, int, Any]] = ()) -> list[int]:
+    """The default variable order of the components: a depth-first walk of the graph that
+    joins two components when they share an event or an exclusion, each connected part
+    from its least connected component, then reversed, so that components that interact sit
+    close: a chain of machines and buffers interleaves, a ring of philosophers and forks is
+    walked around.
+
+    Measured (``symbolic_supcon``, the issue's hand orders beside): Wonham's factory chain
+    of 40 machines, 16.1 s against 14.8 s; 30 dining philosophers, 1.1 s against 1.3 s. The
+    walk unreversed ran the philosophers in 29.7 s (each philosopher then follows its left
+    fork instead of preceding it), and reverse Cuthill–McKee, which folds the ring, in 8.7 s.
+
+    Examples
+    --------
+    >>> m = [Automaton.from_transitions([(0, f"s{k}", 1), (1, f"f{k}", 0)], 0, [0])
+    ...      for k in range(3)]
+    >>> b = [Automaton.from_transitions([(0, f"f{k}", 1), (1, f"s{k + 1}", 0)], 0, [0])
+    ...      for k in range(2)]
+    >>> shared_event_order(m + b)     # machines 0 1 2, buffers 3 4: interleaved
+    [2, 4, 1, 3, 0]
+    """
+    n = len(components)
+    owners: dict[str, list[int]] = {}
+    for k, a in enumerate(components):
+        for e in a.events:
+            owners.setdefault(e, []).append(k)
+    pairs = {(i, j) for ks in owners.values() for i in ks for j in ks if i != j}
+    pairs |= {(int(k), int(l)) for k, l, _ in exclusions} | {(int(l), int(k))
+                                                            for k, l, _ in exclusions}
+    if not pairs:
+        return list(range(n))
+    rows, cols = zip(*sorted(pairs))
+    graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    degree = np.diff(graph.indptr)
+    order: list[int] = []
+    placed = np.zeros(n, dtype=bool)
+    for start in sorted(range(n), key=lambda k: (degree[k], k)):
+        if not placed[start]:
+            walk = depth_first_order(graph, start, directed=False,
+                                     return_predecessors=False).tolist()
+            order += walk
+            placed[walk] = True
+    return order[::-1]
+
+
 _CHECK_INTERVAL_S = 0.25
 """Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
 
@@ -732,7 +783,8 @@ def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
     components = plants + specs
     n_plants = len(plants)
     events, controllable = union_alphabet(components)
-    order = list(range(len(components))) if order is None else [int(k) for k in order]
+    order = (shared_event_order(components, exclusions) if order is None
+             else [int(k) for k in order])
     if sorted(order) != list(range(len(components))):
         raise ValueError(f"order must list each of the {len(components)} components once, "
                          f"got {order}")

@@ -13,6 +13,7 @@ pytest.importorskip("dd.cudd")
 from supervisor.symbolic import (  # noqa: E402
     NodeLimitError,
     count_assignments,
+    shared_event_order,
     symbolic_reachable,
     symbolic_supcon,
 )
@@ -221,3 +222,39 @@ def test_bad_order_is_named():
     m1, m2, buffer = small_factory()
     with pytest.raises(ValueError, match="order"):
         symbolic_supcon([m1, m2], buffer, order=[0, 0, 1])
+
+
+# -- the default variable order ------------------------------------------------------------
+
+def _ring(n):
+    philosophers = [Automaton.from_transitions([(0, f"tl{i}", 1), (1, f"tr{i}", 2),
+                                                (2, f"rel{i}", 0)], 0, [0]) for i in range(n)]
+    forks = [Automaton.from_transitions([(0, f"tl{j}", 1), (1, f"rel{j}", 0),
+                                         (0, f"tr{(j - 1) % n}", 2), (2, f"rel{(j - 1) % n}", 0)],
+                                        0, [0]) for j in range(n)]
+    return philosophers + forks
+
+
+def _chain(n):
+    machines = [Automaton.from_transitions([(0, f"s{k}", 1), (1, f"f{k}", 0)], 0, [0])
+                for k in range(n)]
+    buffers = [Automaton.from_transitions([(0, f"f{k}", 1), (1, f"s{k + 1}", 0)], 0, [0])
+               for k in range(n - 1)]
+    return machines + buffers
+
+
+@pytest.mark.parametrize("components", [_ring(6), _chain(7)], ids=["ring", "chain"])
+def test_the_default_order_walks_the_shared_event_graph(components):
+    """Each component next to one it shares an event with: buffers between their machines,
+    forks between their philosophers."""
+    order = shared_event_order(components)
+    assert sorted(order) == list(range(len(components)))
+    for a, b in zip(order, order[1:]):
+        assert set(components[a].events) & set(components[b].events)
+
+
+def test_the_default_order_follows_exclusions_and_keeps_strangers_apart():
+    free = [Automaton.from_transitions([(0, f"e{k}", 0)], 0, [0]) for k in range(4)]
+    assert shared_event_order(free) == [0, 1, 2, 3]
+    order = shared_event_order(free, [(0, 3, None)])
+    assert abs(order.index(0) - order.index(3)) == 1
