@@ -73,7 +73,7 @@ class Schedule:
 
 REDUCE_UP_TO = 5_000
 """Largest component supervisor :meth:`CoordinationResult.reduced_states` reduces (a
-3,072-state supervisor reduces in 0.1 s, a 12,529-state one in 40 s)."""
+3,072-state supervisor reduces in 0.1 s, a 12,529-state one in 33 s)."""
 
 
 @dataclass

@@ -217,13 +217,17 @@ class _Cells:
         self.members = [[x] for x in range(n)]
         self.enabled, self.disabled = list(enabled), list(disabled)
         self.marked, self.unmarked = marked.tolist(), unmarked.tolist()
+        # cells known not to merge: a failed merge stays failed as cells grow (their data
+        # and their successors' only grow), so a chain that meets such a pair stops at once
+        self.apart: list[set[int]] = [set() for _ in range(n)]
         offsets = loop.offsets.tolist()
         event, dst = loop.event.tolist(), loop.dst.tolist()
         self.successor = [dict(zip(event[offsets[x]:offsets[x + 1]],
                                    dst[offsets[x]:offsets[x + 1]])) for x in range(n)]
 
     def _clash(self, a: int, b: int) -> bool:
-        return bool((self.enabled[a] & self.disabled[b]) or (self.enabled[b] & self.disabled[a])
+        return bool(b in self.apart[a]
+                    or (self.enabled[a] & self.disabled[b]) or (self.enabled[b] & self.disabled[a])
                     or (self.marked[a] and self.unmarked[b])
                     or (self.marked[b] and self.unmarked[a]))
 
@@ -237,11 +241,18 @@ class _Cells:
                 continue
             if self._clash(a, b) or len(log) >= MERGE_CHAIN_LIMIT:
                 self._undo(log)
+                first, second = self.cell[x], self.cell[y]
+                self.apart[first].add(second)
+                self.apart[second].add(first)
                 return False
             if a > b:
                 a, b = b, a                 # the cell keeps its smallest member's number
+            inherited = self.apart[b] - self.apart[a]
             log.append((a, b, len(self.members[a]), self.enabled[a], self.disabled[a],
-                        self.marked[a], self.unmarked[a], dict(self.successor[a])))
+                        self.marked[a], self.unmarked[a], dict(self.successor[a]), inherited))
+            self.apart[a] |= inherited
+            for other in inherited:
+                self.apart[other].add(a)
             for m in self.members[b]:
                 self.cell[m] = a
             self.members[a].extend(self.members[b])
@@ -257,7 +268,11 @@ class _Cells:
         return True
 
     def _undo(self, log: list[tuple]) -> None:
-        for a, b, size, enabled, disabled, marked, unmarked, successor in reversed(log):
+        for a, b, size, enabled, disabled, marked, unmarked, successor, inherited in reversed(
+                log):
+            self.apart[a] -= inherited
+            for other in inherited:
+                self.apart[other].discard(a)
             for m in self.members[a][size:]:
                 self.cell[m] = b
             del self.members[a][size:]
