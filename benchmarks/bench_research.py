@@ -14,7 +14,10 @@ buffers: plant P (the machines), supervisor S = supcon(P, buffers). Operations:
 A row: the sizes, median seconds of ``--repeats`` runs for each, the ratio, and the peak
 resident memory each run added (``benchmarks.peer.peak_added``).
 
-Run: ``python benchmarks/bench_research.py`` (N = 3 to 6) or ``--quick`` (N = 3, 4). Writes
+``SupReduce`` runs only up to ``--peer-reduce-up-to`` states (200): at N = 5 (768 states) it
+had not finished after 12 minutes.
+
+Run: ``python benchmarks/bench_research.py`` (N = 3 to 7) or ``--quick`` (N = 3, 4). Writes
 ``benchmarks/results/research.md``.
 """
 
@@ -62,14 +65,18 @@ def reduction_rows(n: int, plant, sup, machines, args) -> list[str]:
     fp, fs = to_faudes(plant), lift(to_faudes(sup), to_faudes(plant))
     t_ours, m_ours, reduced, _ = measure(lambda: supreduce(plant, sup), args.repeats,
                                          args.budget)
-    t_peer, m_peer, theirs, _ = measure(lambda: faudes.SupReduce(fp, fs), args.repeats,
-                                        args.budget)
-    peer = from_faudes(theirs)
-    checks = (f"{'yes' if control_equivalent(plant, sup, reduced) else 'NO'} / "
-              f"{'yes' if control_equivalent(plant, sup, peer) else 'NO'}")
-    rows = [f"| {n} | supreduce | {sup.n_states:,} | {reduced.n_states} / {peer.n_states} | "
-            f"{checks} | {t_ours:.3f} | {t_peer:.3f} | {t_peer / t_ours:.1f}× | "
-            f"{m_ours:.0f} | {m_peer:.0f} |"]
+    ours_ok = "yes" if control_equivalent(plant, sup, reduced) else "NO"
+    if sup.n_states > args.peer_reduce_up_to:
+        rows = [f"| {n} | supreduce | {sup.n_states:,} | {reduced.n_states} / not run | "
+                f"{ours_ok} | {t_ours:.3f} | not run | — | {m_ours:.0f} | — |"]
+    else:
+        t_peer, m_peer, theirs, _ = measure(lambda: faudes.SupReduce(fp, fs), args.repeats,
+                                            args.budget)
+        peer = from_faudes(theirs)
+        peer_ok = "yes" if control_equivalent(plant, sup, peer) else "NO"
+        rows = [f"| {n} | supreduce | {sup.n_states:,} | {reduced.n_states} / "
+                f"{peer.n_states} | {ours_ok} / {peer_ok} | {t_ours:.3f} | {t_peer:.3f} | "
+                f"{t_peer / t_ours:.1f}× | {m_ours:.0f} | {m_peer:.0f} |"]
     t_loc, m_loc, local, _ = measure(lambda: localize(machines, sup), args.repeats,
                                      args.budget)
     sizes = [c.n_states for c in local]
@@ -102,10 +109,13 @@ def modular_rows(n: int, machines, buffers, args) -> list[str]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 4, 5, 6])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 4, 5, 6, 7])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--budget", type=float, default=60.0,
                         help="a run longer than this is not repeated")
+    parser.add_argument("--peer-reduce-up-to", type=int, default=200,
+                        help="run SupReduce only on supervisors this small (768 states took "
+                             "it over 12 minutes)")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", default=str(Path(__file__).parent / "results"
                                              / "research.md"))
