@@ -44,6 +44,7 @@ from supervisor import (  # noqa: E402
     supnorm,
     sync,
 )
+from tests.supervisor.strategies import all_marked  # noqa: E402
 
 HIDDEN = "break"
 """Events whose name starts with this are unobservable."""
@@ -53,12 +54,6 @@ def _hiding(a: Automaton) -> Automaton:
     seen = np.array([not e.startswith(HIDDEN) for e in a.events], dtype=bool)
     return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst, a.marked,
                      a.init, presorted=True, observable=seen)
-
-
-def _all_marked(a: Automaton) -> Automaton:
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
-                     np.ones(a.n_states, dtype=bool), a.init, presorted=True,
-                     **a.event_flags())
 
 
 def _names(names) -> object:
@@ -81,7 +76,7 @@ def cases(p: Automaton, b: Automaton, s: Automaton):
     seen = observable_events(p)
     fp, fs, fb = to_faudes(p), to_faudes(s), to_faudes(b)
     fo, fc = _names(seen), _names(p.controllable_events)
-    gp, gs = _all_marked(p), _all_marked(s)
+    gp, gs = all_marked(p), all_marked(s)
     return [
         ("supnorm closed", lambda: supnorm(p, s, closed=True),
          _into(faudes.SupNormClosed, fp, fo, fs), s.n_states),

@@ -29,17 +29,12 @@ import sys
 from datetime import date
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_core import machines_family, measure  # noqa: E402
 from benchmarks.peer import faudes, to_faudes  # noqa: E402
 from supervisor import (  # noqa: E402
-    Automaton,
-    accessible,
     is_nonconflicting,
-    language_equal,
     local_modular_supcon,
     localize,
     supcon,
@@ -47,18 +42,7 @@ from supervisor import (  # noqa: E402
     sync,
 )
 from tests.supervisor.peer import from_faudes, lift  # noqa: E402
-
-
-def _generated(a: Automaton) -> Automaton:
-    reach = accessible(a)
-    return Automaton(reach.n_states, reach.events, reach.controllable, reach.src, reach.event,
-                     reach.dst, np.ones(reach.n_states, dtype=bool), reach.init)
-
-
-def control_equivalent(plant: Automaton, supervisor: Automaton, *controllers) -> bool:
-    ours, theirs = sync(plant, *controllers), sync(plant, supervisor)
-    return (language_equal(ours, theirs)
-            and language_equal(_generated(ours), _generated(theirs)))
+from tests.supervisor.strategies import control_equivalent  # noqa: E402
 
 
 def reduction_rows(n: int, plant, sup, machines, args) -> list[str]:

@@ -1,4 +1,5 @@
-"""Hypothesis strategies for random deterministic automata.
+"""Hypothesis strategies for random deterministic automata, and small helpers the core's
+tests and benchmarks share.
 
 Event names fix controllability across every generated automaton, so that plants and specs
 drawn independently never disagree: ``a b c`` are controllable, ``u v w`` uncontrollable.
@@ -9,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from supervisor import Automaton
+from supervisor import Automaton, accessible, language_equal, sync
 
 CONTROLLABLE = ("a", "b", "c")
 UNCONTROLLABLE = ("u", "v", "w")
@@ -54,3 +55,31 @@ def renamed_copy(automaton: Automaton, suffix: str = "2") -> Automaton:
         np.flatnonzero(automaton.marked).tolist(),
         controllable=[rename[e] for e in automaton.controllable_events],
         events=[rename[e] for e in automaton.events], states=range(automaton.n_states))
+
+
+def all_marked(a: Automaton) -> Automaton:
+    """``a`` with every state marked (event flags kept)."""
+    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
+                     np.ones(a.n_states, dtype=bool), a.init, presorted=True, check=False,
+                     **a.event_flags())
+
+
+def generated(a: Automaton) -> Automaton:
+    """The automaton of ``L(a)`` as a marked language: accessible, every state marked."""
+    return all_marked(accessible(a))
+
+
+def home_marked(a: Automaton) -> Automaton:
+    """``a`` with its initial state marked too, so that supervisors are rarely empty."""
+    marked = a.marked.copy()
+    marked[a.init] = True
+    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst, marked,
+                     a.init, presorted=True, check=False, **a.event_flags())
+
+
+def control_equivalent(plant: Automaton, supervisor: Automaton, *controllers) -> bool:
+    """Whether the plant with ``controllers`` has the closed loop of the plant with
+    ``supervisor``, generated and marked."""
+    ours, theirs = sync(plant, *controllers), sync(plant, supervisor)
+    return (language_equal(ours, theirs)
+            and language_equal(generated(ours), generated(theirs)))

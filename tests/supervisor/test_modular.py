@@ -1,22 +1,21 @@
 """Modular control: the nonconflict check against libFAUDES, and local modular synthesis
 against the monolithic supervisor."""
 
-import numpy as np
 import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from supervisor import Automaton, ModelError, accessible, language_equal, supcon, sync, trim
+from supervisor import Automaton, ModelError, language_equal, supcon, sync, trim
 from supervisor.modular import is_nonconflicting, local_modular_supcon
 from tests.supervisor.peer import faudes, to_faudes
-from tests.supervisor.strategies import automata, renamed_copy
+from tests.supervisor.strategies import automata, generated, home_marked, renamed_copy
 
 
 @settings(max_examples=250, deadline=None)
 @given(st.lists(automata(max_states=4, events=("a", "b", "u"), min_events=2), min_size=2,
                 max_size=3))
 def test_nonconflict_agrees_with_libfaudes(parts):
-    parts = [trim(p) if trim(p).n_states else _home_marked(p) for p in parts]
+    parts = [trim(p) if trim(p).n_states else home_marked(p) for p in parts]
     vector = faudes.GeneratorVector()
     for part in parts:
         vector.Append(to_faudes(trim(part)))
@@ -27,19 +26,12 @@ def test_nonconflict_agrees_with_libfaudes(parts):
     assert is_nonconflicting(parts) == expected
 
 
-def _home_marked(a: Automaton) -> Automaton:
-    marked = a.marked.copy()
-    marked[a.init] = True
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst, marked,
-                     a.init)
-
-
 @st.composite
 def asynchronous_problem(draw):
     """Two or three components over disjoint alphabets and one or two specs, each over the
     events of one or two of them."""
     count = draw(st.integers(2, 3))
-    plants = [_home_marked(renamed_copy(draw(automata(max_states=3, min_events=2)), str(k)))
+    plants = [home_marked(renamed_copy(draw(automata(max_states=3, min_events=2)), str(k)))
               for k in range(count)]
     specs = []
     for _ in range(draw(st.integers(1, 2))):
@@ -47,15 +39,9 @@ def asynchronous_problem(draw):
         events = tuple(sorted({e for k in pair for e in plants[k].events}))
         spec = draw(automata(max_states=3, events=events, min_events=1))
         flags = [e[0] in "abc" for e in spec.events]
-        specs.append(_home_marked(Automaton(spec.n_states, spec.events, flags, spec.src,
+        specs.append(home_marked(Automaton(spec.n_states, spec.events, flags, spec.src,
                                             spec.event, spec.dst, spec.marked, spec.init)))
     return plants, specs
-
-
-def _generated(a: Automaton) -> Automaton:
-    reach = accessible(a)
-    return Automaton(reach.n_states, reach.events, reach.controllable, reach.src, reach.event,
-                     reach.dst, np.ones(reach.n_states, dtype=bool), reach.init)
 
 
 @settings(max_examples=200, deadline=None)
@@ -71,7 +57,7 @@ def test_nonconflicting_local_supervisors_give_the_monolithic_supervisor(problem
     together = sync(plants + result.supervisors)
     monolithic = supcon(plants, specs)
     assert language_equal(together, monolithic)
-    assert language_equal(_generated(trim(together)), _generated(monolithic))
+    assert language_equal(generated(trim(together)), generated(monolithic))
 
 
 def test_bad_problems_are_named():

@@ -3,7 +3,6 @@ relations to normality and full observation."""
 
 import itertools
 
-import numpy as np
 import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
@@ -11,7 +10,7 @@ from hypothesis import strategies as st
 from supervisor import Automaton, ModelError, sync, trim
 from supervisor.observability import is_observable, observability_violation
 from supervisor.observation import is_normal, supconnorm
-from tests.supervisor.strategies import automata
+from tests.supervisor.strategies import all_marked, automata
 
 EVENTS = ("a", "b", "u", "v")          # a b controllable, u v not
 
@@ -104,7 +103,7 @@ def test_every_short_violation_is_found(case):
 @given(partially_observed())
 def test_normal_languages_are_observable_and_full_observation_observes_all(case):
     plant, candidate = case
-    if is_normal(plant, _all_marked(sync(plant, candidate)), closed=True):
+    if is_normal(plant, all_marked(sync(plant, candidate)), closed=True):
         assert is_observable(plant, candidate, closed=True)
     seeing = Automaton(plant.n_states, plant.events, plant.controllable, plant.src,
                        plant.event, plant.dst, plant.marked, plant.init)
@@ -117,11 +116,6 @@ def test_supconnorm_results_are_observable(case):
     plant, candidate = case
     sup = supconnorm(plant, candidate)
     assert is_observable(plant, sup, closed=True)
-
-
-def _all_marked(a: Automaton) -> Automaton:
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
-                     np.ones(a.n_states, dtype=bool), a.init, **a.event_flags())
 
 
 def test_a_candidate_outside_the_plant_alphabet_is_named():

@@ -20,7 +20,7 @@ from supervisor import (
 )
 from supervisor.observation import is_normal, observable_events, supconnorm, supnorm
 from tests.supervisor.peer import faudes, from_faudes, lift, to_faudes
-from tests.supervisor.strategies import automata
+from tests.supervisor.strategies import all_marked, automata
 
 EVENTS = ("a", "b", "c")
 
@@ -28,11 +28,6 @@ EVENTS = ("a", "b", "c")
 def _with(a: Automaton, observable) -> Automaton:
     return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst, a.marked,
                      a.init, observable=observable)
-
-
-def _every_state_marked(a: Automaton) -> Automaton:
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
-                     [True] * a.n_states, a.init, **a.event_flags())
 
 
 @st.composite
@@ -58,8 +53,8 @@ def test_is_normal_agrees_with_libfaudes(pair, closed):
     plant, candidate = pair
     original = pair
     if closed:
-        plant = _every_state_marked(accessible(plant))
-        candidate = _every_state_marked(accessible(candidate))
+        plant = all_marked(accessible(plant))
+        candidate = all_marked(accessible(candidate))
     inside = trim(candidate)
     if inside.n_states == 0:
         return
@@ -145,7 +140,7 @@ def test_libfaudes_supnorm_is_ours_on_generated_languages(case):
     inside = _lifted_spec(plant, spec)
     expected = _peer_result(faudes.SupNorm, to_faudes(plant),
                             _peer_set(observable_events(plant)), to_faudes(inside))
-    assert _same_languages(supnorm(_every_state_marked(plant), _every_state_marked(inside)),
+    assert _same_languages(supnorm(all_marked(plant), all_marked(inside)),
                            expected)
 
 

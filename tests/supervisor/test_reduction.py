@@ -6,39 +6,22 @@ import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from supervisor import Automaton, ModelError, accessible, language_equal, supcon, sync, trim
+from supervisor import Automaton, ModelError, supcon, sync, trim
 from supervisor.reduction import localize, supreduce
 from tests.supervisor.peer import faudes, from_faudes, lift, to_faudes
-from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy
-
-
-def _home_marked(a: Automaton) -> Automaton:
-    """``a`` with its initial state marked too, so that supervisors are rarely empty."""
-    marked = a.marked.copy()
-    marked[a.init] = True
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst, marked,
-                     a.init)
+from tests.supervisor.strategies import (
+    automata,
+    control_equivalent,
+    home_marked,
+    plant_and_spec,
+    renamed_copy,
+)
 
 
 @st.composite
 def problems(draw):
     plant, spec = draw(plant_and_spec())
-    return _home_marked(plant), _home_marked(spec)
-
-
-def _generated(a: Automaton) -> Automaton:
-    reach = accessible(a)
-    return Automaton(reach.n_states, reach.events, reach.controllable, reach.src, reach.event,
-                     reach.dst, np.ones(reach.n_states, dtype=bool), reach.init)
-
-
-def _control_equivalent(plant, supervisor, *controllers) -> bool:
-    """The closed loop with the controllers equals the one with the supervisor, generated
-    and marked."""
-    ours = sync(plant, *controllers)
-    theirs = sync(plant, supervisor)
-    return (language_equal(ours, theirs)
-            and language_equal(_generated(ours), _generated(theirs)))
+    return home_marked(plant), home_marked(spec)
 
 
 @settings(max_examples=200, deadline=None)
@@ -49,7 +32,7 @@ def test_reduced_supervisors_are_control_equivalent_and_no_larger(case):
     reduced = supreduce(plant, sup)
     event(f"reduced below the supervisor: {reduced.n_states < sup.n_states}")
     assert reduced.n_states <= sup.n_states
-    assert _control_equivalent(plant, sup, reduced)
+    assert control_equivalent(plant, sup, reduced)
 
 
 @settings(max_examples=100, deadline=None)
@@ -58,7 +41,7 @@ def test_reduction_of_any_supervisor_keeps_its_closed_loop(case):
     """Not only supcon results: any automaton over the plant's events, even a blocking one."""
     plant, other = case
     reduced = supreduce(plant, other)
-    assert _control_equivalent(plant, other, reduced)
+    assert control_equivalent(plant, other, reduced)
 
 
 @settings(max_examples=100, deadline=None)
@@ -71,8 +54,8 @@ def test_sizes_against_libfaudes_supreduce(case):
     peer = from_faudes(faudes.SupReduce(to_faudes(plant), lift(to_faudes(sup),
                                                                to_faudes(plant))))
     ours = supreduce(plant, sup)
-    assert _control_equivalent(plant, sup, ours)
-    if not _control_equivalent(plant, sup, peer):   # libFAUDES drops the marking at times
+    assert control_equivalent(plant, sup, ours)
+    if not control_equivalent(plant, sup, peer):   # libFAUDES drops the marking at times
         event("libFAUDES's result is not control equivalent")
         return
     event(f"ours - libFAUDES: {np.sign(ours.n_states - peer.n_states)}")
@@ -84,7 +67,7 @@ def components_and_spec(draw):
     """Two or three asynchronous components (renamed copies of random automata) and a spec
     over their events."""
     count = draw(st.integers(2, 3))
-    parts = [_home_marked(renamed_copy(draw(automata(max_states=3, min_events=2)), str(k)))
+    parts = [home_marked(renamed_copy(draw(automata(max_states=3, min_events=2)), str(k)))
              for k in range(count)]
     events = sorted({e for p in parts for e in p.events})
     chosen = draw(st.lists(st.sampled_from(events), min_size=1, max_size=4, unique=True))
@@ -92,7 +75,7 @@ def components_and_spec(draw):
     flags = {e: e[0] in "abc" for e in chosen}
     spec = Automaton(spec.n_states, spec.events, [flags[e] for e in spec.events], spec.src,
                      spec.event, spec.dst, spec.marked, spec.init)
-    return parts, _home_marked(spec)
+    return parts, home_marked(spec)
 
 
 @settings(max_examples=150, deadline=None)
@@ -108,8 +91,8 @@ def test_local_controllers_together_are_control_equivalent(case):
         assert controller.n_states <= max(sup.n_states, 1)
     event(f"supervisor empty: {sup.n_states == 0}")
     if sup.n_states:
-        assert _control_equivalent(plant, sup, *local)
-        assert _control_equivalent(plant, sup, supreduce(parts, sup))   # plant as components
+        assert control_equivalent(plant, sup, *local)
+        assert control_equivalent(plant, sup, supreduce(parts, sup))   # plant as components
     else:
         assert trim(sync(plant, *local)).n_states == 0
 
@@ -121,7 +104,7 @@ def test_small_factory_localizes_to_two_buffer_watchers():
     sup = supcon(sync(m1, m2), buffer)
     first, second = localize([m1, m2], sup)
     assert "b2" not in first.events and "a1" not in second.events   # neither sees the other's
-    assert _control_equivalent(sync(m1, m2), sup, first, second)
+    assert control_equivalent(sync(m1, m2), sup, first, second)
 
 
 def test_a_supervisor_outside_the_plant_alphabet_is_named():
