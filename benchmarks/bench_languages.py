@@ -16,16 +16,14 @@ Run: ``python benchmarks/bench_languages.py`` (N = 7, 8, 9: about five minutes) 
 
 from __future__ import annotations
 
-import argparse
-import platform
 import sys
-from datetime import date
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_core import machines_family, measure  # noqa: E402
 from benchmarks.peer import faudes, to_faudes  # noqa: E402
+from benchmarks.tables import family_parser, header, write_table  # noqa: E402
 from supervisor import (  # noqa: E402
     complement,
     concatenation,
@@ -64,18 +62,9 @@ def cases(s, p):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[7, 8, 9])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--budget", type=float, default=20.0,
-                        help="a run longer than this is not repeated")
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results"
-                                             / "languages.md"))
-    args = parser.parse_args(argv)
+    args = family_parser(__doc__, [7, 8, 9], "languages.md", budget=20.0).parse_args(argv)
     sizes = [6, 7] if args.quick else args.sizes
-    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-             f"{date.today()}; median of {args.repeats}", "",
+    lines = header(args.repeats) + [
              "| N | operation | operand states | result states | fibersct s | libFAUDES s | "
              "ratio | fibersct MiB | libFAUDES MiB |",
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
@@ -94,9 +83,7 @@ def main(argv=None) -> int:
                          f"{t_ours:.3f} | {t_peer:.3f} | {t_peer / t_ours:.1f}× | "
                          f"{m_ours:.0f} | {m_peer:.0f} |")
             print(lines[-1], flush=True)
-    text = "\n".join(lines) + "\n"
-    Path(args.out).write_text(text)
-    print(text)
+    write_table(lines, args.out)
     return 0
 
 

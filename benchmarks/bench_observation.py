@@ -16,16 +16,13 @@ ratio, and the peak resident memory each run added (``benchmarks.peer.peak_added
 are compared with the peer's at every size (``LanguageEquality``, or the same answer), so a
 fast wrong answer cannot pass.
 
-Run: ``python benchmarks/bench_observation.py`` (N = 4, 5, 6) or ``--quick`` (N = 3, 4).
-Writes ``benchmarks/results/observation.md``.
+Run: ``python benchmarks/bench_observation.py`` (N = 5, 6, 7; about ten minutes) or
+``--quick`` (N = 3, 4). Writes ``benchmarks/results/observation.md``.
 """
 
 from __future__ import annotations
 
-import argparse
-import platform
 import sys
-from datetime import date
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_core import machines_family, measure  # noqa: E402
 from benchmarks.peer import faudes, to_faudes  # noqa: E402
+from benchmarks.tables import family_parser, header, write_table  # noqa: E402
 from supervisor import (  # noqa: E402
     Automaton,
     is_observable,
@@ -101,18 +99,9 @@ def _size(result) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[4, 5, 6])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--budget", type=float, default=60.0,
-                        help="a run longer than this is not repeated")
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results"
-                                             / "observation.md"))
-    args = parser.parse_args(argv)
+    args = family_parser(__doc__, [5, 6, 7], "observation.md").parse_args(argv)
     sizes = [3, 4] if args.quick else args.sizes
-    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-             f"{date.today()}; median of {args.repeats}; breakdowns unobservable", "",
+    lines = header(args.repeats, "breakdowns unobservable") + [
              "| N | operation | operand states | result | fibersct s | libFAUDES s | ratio | "
              "fibersct MiB | libFAUDES MiB |",
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
@@ -123,20 +112,15 @@ def main(argv=None) -> int:
         s = supcon(p, b)
         for name, ours, theirs, operand in cases(p, b, s):
             t_ours, m_ours, mine, _ = measure(ours, args.repeats, args.budget)
-            if theirs is None:
-                peer = "| — | — | — |"
-            else:
+            peer = f"| — | — | {m_ours:.0f} | — |"
+            if theirs is not None:
                 t_peer, m_peer, result, _ = measure(theirs, args.repeats, args.budget)
                 if not _agree(mine, result):
                     raise SystemExit(f"MISMATCH {name} at N = {n}")
                 peer = f"| {t_peer:.3f} | {t_peer / t_ours:.1f}× | {m_ours:.0f} | {m_peer:.0f} |"
-            if theirs is None:
-                peer = f"| — | — | {m_ours:.0f} | — |"
             lines.append(f"| {n} | {name} | {operand:,} | {_size(mine)} | {t_ours:.3f} {peer}")
             print(lines[-1], flush=True)
-    text = "\n".join(lines) + "\n"
-    Path(args.out).write_text(text)
-    print(text)
+    write_table(lines, args.out)
     return 0
 
 

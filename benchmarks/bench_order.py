@@ -16,16 +16,15 @@ or ``--quick`` (20 and 15). Writes ``benchmarks/results/order.md``.
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import sys
 import time
-from datetime import date
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_core import machines_family  # noqa: E402
+from benchmarks.tables import RESULTS, header, write_table  # noqa: E402
 from supervisor import Automaton  # noqa: E402
 from supervisor.symbolic import symbolic_supcon  # noqa: E402
 
@@ -69,11 +68,10 @@ def main(argv=None) -> int:
     parser.add_argument("--philosophers", type=int, default=30)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "order.md"))
+    parser.add_argument("--out", default=str(RESULTS / "order.md"))
     args = parser.parse_args(argv)
     sizes = (20, 15) if args.quick else (args.factory, args.philosophers)
-    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-             f"{date.today()}; median of {args.repeats} (min–max)", "",
+    lines = header(args.repeats, "(min–max)") + [
              "| family | N | states | default order s | hand order s | default / hand |",
              "|---|---:|---:|---:|---:|---:|"]
     for name, build, n in (("factory chain", factory, sizes[0]),
@@ -84,9 +82,7 @@ def main(argv=None) -> int:
         lines.append(f"| {name} | {n} | {states:.3g} | {t_default:.2f} ({lo_d:.2f}–{hi_d:.2f}) "
                      f"| {t_hand:.2f} ({lo_h:.2f}–{hi_h:.2f}) | {t_default / t_hand:.2f} |")
         print(lines[-1], flush=True)
-    text = "\n".join(lines) + "\n"
-    Path(args.out).write_text(text)
-    print(text)
+    write_table(lines, args.out)
     return 0
 
 

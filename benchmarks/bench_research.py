@@ -23,16 +23,14 @@ Run: ``python benchmarks/bench_research.py`` (N = 3 to 7) or ``--quick`` (N = 3,
 
 from __future__ import annotations
 
-import argparse
-import platform
 import sys
-from datetime import date
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_core import machines_family, measure  # noqa: E402
 from benchmarks.peer import faudes, to_faudes  # noqa: E402
+from benchmarks.tables import family_parser, header, write_table  # noqa: E402
 from supervisor import (  # noqa: E402
     is_nonconflicting,
     local_modular_supcon,
@@ -92,21 +90,13 @@ def modular_rows(n: int, machines, buffers, args) -> list[str]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 4, 5, 6, 7])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--budget", type=float, default=60.0,
-                        help="a run longer than this is not repeated")
+    parser = family_parser(__doc__, [3, 4, 5, 6, 7], "research.md")
     parser.add_argument("--peer-reduce-up-to", type=int, default=200,
                         help="run SupReduce only on supervisors this small (768 states took "
                              "it over 12 minutes)")
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results"
-                                             / "research.md"))
     args = parser.parse_args(argv)
     sizes = [3, 4] if args.quick else args.sizes
-    lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-             f"{date.today()}; median of {args.repeats}", "",
+    lines = header(args.repeats) + [
              "| N | operation | operand | result (ours / libFAUDES) | checked | fibersct s | "
              "libFAUDES s | ratio | fibersct MiB | libFAUDES MiB |",
              "|---:|---|---:|---|---|---:|---:|---:|---:|---:|"]
@@ -118,9 +108,7 @@ def main(argv=None) -> int:
                 n, machines, buffers, args):
             lines.append(row)
             print(row, flush=True)
-    text = "\n".join(lines) + "\n"
-    Path(args.out).write_text(text)
-    print(text)
+    write_table(lines, args.out)
     return 0
 
 
