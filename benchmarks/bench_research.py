@@ -6,8 +6,9 @@ buffers: plant P (the machines), supervisor S = supcon(P, buffers). Operations:
 
 - ``supreduce(P, S)`` — ``SupReduce``: reduced sizes side by side, each checked control
   equivalent (the closed loop with the plant equals P ∥ S, generated and marked);
-- ``localize(machines, S)`` — no peer (libFAUDES has no localization): the largest local
-  controller and the sum of their states, checked control equivalent together;
+- ``localize(machines, S)`` with each marking option — no peer (libFAUDES has no
+  localization): the largest local controller and the sum of their states, checked control
+  equivalent together;
 - ``local_modular_supcon(machines, buffers)`` — one supervisor per buffer on its two machines,
   then the nonconflict check; the check alone against ``IsNonblocking`` of the supervisors.
 
@@ -39,6 +40,7 @@ from supervisor import (  # noqa: E402
     supreduce,
     sync,
 )
+from supervisor.reduction import LOCALIZE_MARKING  # noqa: E402
 from tests.supervisor.peer import from_faudes, lift  # noqa: E402
 from tests.supervisor.strategies import control_equivalent  # noqa: E402
 
@@ -59,12 +61,14 @@ def reduction_rows(n: int, plant, sup, machines, args) -> list[str]:
         rows = [f"| {n} | supreduce | {sup.n_states:,} | {reduced.n_states} / "
                 f"{peer.n_states} | {ours_ok} / {peer_ok} | {t_ours:.3f} | {t_peer:.3f} | "
                 f"{t_peer / t_ours:.1f}× | {m_ours:.0f} | {m_peer:.0f} |"]
-    t_loc, m_loc, local, _ = measure(lambda: localize(machines, sup), args.repeats,
-                                     args.budget)
-    sizes = [c.n_states for c in local]
-    ok = "yes" if control_equivalent(plant, sup, *local) else "NO"
-    rows.append(f"| {n} | localize | {sup.n_states:,} | largest {max(sizes)}, sum "
-                f"{sum(sizes)} | {ok} | {t_loc:.3f} | — | — | {m_loc:.0f} | — |")
+    for marking in LOCALIZE_MARKING:
+        t_loc, m_loc, local, _ = measure(lambda: localize(machines, sup, marking=marking),
+                                         args.repeats, args.budget)
+        sizes = [c.n_states for c in local]
+        ok = "yes" if control_equivalent(plant, sup, *local) else "NO"
+        rows.append(f"| {n} | localize (marking: {marking}) | {sup.n_states:,} | largest "
+                    f"{max(sizes)}, sum {sum(sizes)} | {ok} | {t_loc:.3f} | — | — | "
+                    f"{m_loc:.0f} | — |")
     return rows
 
 

@@ -33,7 +33,7 @@ from supervisor.errors import ModelError
 from supervisor.minimization import refine
 from supervisor.reachability import accessible
 
-__all__ = ["MERGE_CHAIN_LIMIT", "localize", "supreduce"]
+__all__ = ["LOCALIZE_MARKING", "MERGE_CHAIN_LIMIT", "localize", "supreduce"]
 
 MERGE_CHAIN_LIMIT = 10**9
 """Cell merges one attempt may chain through the successors before it is given up (and
@@ -85,8 +85,13 @@ def supreduce(plant: Automaton | Sequence[Automaton], supervisor: Automaton,
     return _quotient(loop, _reduced_cells(loop, allowed, plant_marked, decided), loop.events)
 
 
+LOCALIZE_MARKING = ("each", "first")
+"""Who carries the marking in :func:`localize`: every controller (Cai and Wonham), or the
+first only."""
+
+
 def localize(components: Sequence[Automaton], supervisor: Automaton,
-             max_states: int | None = None) -> list[Automaton]:
+             max_states: int | None = None, marking: str = "each") -> list[Automaton]:
     """One local controller per plant component, together control equivalent to
     ``supervisor`` (Cai and Wonham's supervisor localization).
 
@@ -95,6 +100,13 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
     that change its state; every other event leaves it where it is (it does not observe them).
     Plant ``sync(components)`` with every controller equals plant with the supervisor, in both
     languages.
+
+    With ``marking="each"`` (Cai and Wonham) every controller also keeps the supervisor's
+    marking apart, so each must tell marked from unmarked closed-loop states: in a chain of
+    machines every controller then tracks every buffer. With ``marking="first"`` only the
+    first controller does and the others mark every state: the marked closed loop is the
+    same (a controller's cell never holds a marked and an unmarked state where the plant is
+    marked), and the other controllers shrink to what their own decisions need.
 
     Examples
     --------
@@ -112,6 +124,8 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
     components = list(components)
     if not components:
         raise ModelError("localize needs at least one plant component")
+    if marking not in LOCALIZE_MARKING:
+        raise ModelError(f"marking={marking!r}: expected one of {LOCALIZE_MARKING}")
     loop, allowed, plant_marked = _closed_loop(components, supervisor, max_states)
     controllers = []
     for k, component in enumerate(components):
@@ -120,10 +134,19 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
         if loop.n_states == 0:
             controllers.append(loop.renamed(f"LOC{k}"))
             continue
-        cells = _reduced_cells(loop, allowed, plant_marked, own)
-        controllers.append(_observing(_quotient(loop, cells, loop.events), own)
-                           .renamed(f"LOC{k}"))
+        keeps_marking = marking == "each" or k == 0
+        watched = plant_marked if keeps_marking else np.zeros_like(plant_marked)
+        controller = _quotient(loop, _reduced_cells(loop, allowed, watched, own), loop.events)
+        if not keeps_marking:
+            controller = _every_state_marked(controller)
+        controllers.append(_observing(controller, own).renamed(f"LOC{k}"))
     return controllers
+
+
+def _every_state_marked(a: Automaton) -> Automaton:
+    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
+                     np.ones(a.n_states, dtype=bool), a.init, state_labels=a.state_labels,
+                     presorted=True, check=False, **a.event_flags())
 
 
 def _closed_loop(plants: list[Automaton], supervisor: Automaton, max_states):

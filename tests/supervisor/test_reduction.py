@@ -79,12 +79,12 @@ def components_and_spec(draw):
 
 
 @settings(max_examples=150, deadline=None)
-@given(components_and_spec())
-def test_local_controllers_together_are_control_equivalent(case):
+@given(components_and_spec(), st.sampled_from(["each", "first"]))
+def test_local_controllers_together_are_control_equivalent(case, marking):
     parts, spec = case
     plant = sync(parts)
     sup = supcon(plant, spec)
-    local = localize(parts, sup)
+    local = localize(parts, sup, marking=marking)
     assert len(local) == len(parts)
     for part, controller in zip(parts, local):
         assert set(part.controllable_events) <= set(controller.events)
@@ -113,3 +113,5 @@ def test_a_supervisor_outside_the_plant_alphabet_is_named():
         supreduce(plant, Automaton.from_transitions([(0, "z", 0)], 0, [0]))
     with pytest.raises(ModelError, match="at least one"):
         localize([], plant)
+    with pytest.raises(ModelError, match="marking='all'"):
+        localize([plant], plant, marking="all")
