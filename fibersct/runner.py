@@ -180,6 +180,7 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and end the workers now."""
     # the executor offers no way to stop running tasks: its worker table is the only handle
     workers = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)
     pool.shutdown(wait=False, cancel_futures=True)
     for worker in workers:
         worker.terminate()
@@ -189,6 +190,12 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         if worker.is_alive():
             worker.kill()
             worker.join()
+    # the executor's manager thread sees the dead workers and ends, closing its wake-up
+    # pipe; waiting for it here keeps the interpreter's exit hook from writing to that pipe
+    # while it closes (which printed "OSError: Bad file descriptor" with a traceback once,
+    # on a loaded machine). shutdown(wait=False) has already dropped the pool's handle.
+    if manager is not None:
+        manager.join(STOP_GRACE_S)
 
 
 def _run_dask(study, tasks, on_record, address, stop):
