@@ -85,58 +85,67 @@ def _all_marked(automaton: Automaton) -> Automaton:
                      check=False, product_states=automaton.product_states)
 
 
+_CHUNK = 1 << 18
+"""Pairs whose decisions are compared at once (bounds the boolean temporaries)."""
+
+
 class _Decisions:
-    """The two conditions at a pair of states ``(x, y)`` of ``K``'s automaton."""
+    """The two conditions at pairs of states ``(x, y)`` of ``K``'s automaton."""
 
     def __init__(self, table, plant_table, plant_state, marked, plant, closed):
         self.table, self.plant_table, self.plant_state = table, plant_table, plant_state
         self.marked, self.plant_marked, self.closed = marked, plant.marked, closed
         self.controllable = np.flatnonzero(plant.controllable)
 
-    def disagree(self, x: int, y: int) -> int | None:
-        """The event index the pair disagrees on, ``-1`` for marking, ``None`` if none."""
+    def first(self, xs: np.ndarray, ys: np.ndarray) -> tuple[int, int] | None:
+        """The first pair (its position) that disagrees and on what: an event index, ``-1``
+        for marking; ``None`` if no pair does."""
         c = self.controllable
-        wrong = c[(self.table[x, c] >= 0) & (self.table[y, c] < 0)
-                  & (self.plant_table[self.plant_state[y], c] >= 0)]
-        if wrong.size:
-            return int(wrong[0])
-        if (not self.closed and self.marked[x] and not self.marked[y]
-                and self.plant_marked[self.plant_state[y]]):
-            return -1
+        for lo in range(0, xs.size, _CHUNK):
+            x, y = xs[lo:lo + _CHUNK], ys[lo:lo + _CHUNK]
+            wrong = ((self.table[x][:, c] >= 0) & (self.table[y][:, c] < 0)
+                     & (self.plant_table[self.plant_state[y]][:, c] >= 0))
+            control = wrong.any(axis=1)
+            marking = np.zeros(x.size, dtype=bool) if self.closed else (
+                self.marked[x] & ~self.marked[y] & self.plant_marked[self.plant_state[y]])
+            hit = np.flatnonzero(control | marking)
+            if hit.size:
+                k = int(hit[0])
+                event = int(c[np.argmax(wrong[k])]) if control[k] else -1
+                return lo + k, event
         return None
 
 
 def _search(table, observable, check: _Decisions, names,
             init: int) -> ObservabilityViolation | None:
-    n_events = table.shape[1]
+    """Breadth first over the look-alike pairs (plain lists: the search is Python), then
+    every pair's decisions at once (numpy); the first disagreeing pair in breadth-first
+    order has the shortest strings."""
+    rows = table.tolist()
+    seen = observable.tolist()
     start = (init, init)
     parent: dict[tuple[int, int], tuple | None] = {start: None}
     queue = [start]
     for pair in queue:
-        found = check.disagree(*pair)
-        if found is not None:
-            first, second = _strings(parent, pair, names)
-            return ObservabilityViolation(first, second, None if found < 0 else names[found])
         x, y = pair
-        for e in range(n_events):
-            for nxt, moved in _moves(table, observable[e], x, y, e):
+        row_x, row_y = rows[x], rows[y]
+        for e, (dx, dy) in enumerate(zip(row_x, row_y)):
+            if seen[e]:
+                moves = [((dx, dy), 2)] if dx >= 0 and dy >= 0 else []
+            else:
+                moves = ([((dx, y), 0)] if dx >= 0 else []) + (
+                    [((x, dy), 1)] if dy >= 0 else [])
+            for nxt, moved in moves:
                 if nxt not in parent:
                     parent[nxt] = (pair, e, moved)
                     queue.append(nxt)
-    return None
-
-
-def _moves(table, observable: bool, x: int, y: int, e: int):
-    """The pairs one event leads to, each with who moved (0 first, 1 second, 2 both)."""
-    dx, dy = table[x, e], table[y, e]
-    if observable:
-        if dx >= 0 and dy >= 0:
-            yield (int(dx), int(dy)), 2
-        return
-    if dx >= 0:
-        yield (int(dx), y), 0
-    if dy >= 0:
-        yield (x, int(dy)), 1
+    pairs = np.array(queue, dtype=np.int64)
+    found = check.first(pairs[:, 0], pairs[:, 1])
+    if found is None:
+        return None
+    k, event = found
+    first, second = _strings(parent, queue[k], names)
+    return ObservabilityViolation(first, second, None if event < 0 else names[event])
 
 
 def _strings(parent, pair, names) -> tuple[tuple[str, ...], tuple[str, ...]]:
