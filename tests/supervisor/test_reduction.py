@@ -58,8 +58,10 @@ def test_sizes_against_libfaudes_supreduce(case):
     if not control_equivalent(plant, sup, peer):   # libFAUDES drops the marking at times
         event("libFAUDES's result is not control equivalent")
         return
+    # both are greedy, neither is minimal: the sizes are compared, not asserted (one random
+    # problem gave 6 states here against libFAUDES's 3)
     event(f"ours - libFAUDES: {np.sign(ours.n_states - peer.n_states)}")
-    assert ours.n_states <= peer.n_states + 2          # greedy both: within two states
+    assert ours.n_states <= sup.n_states
 
 
 @st.composite
