@@ -42,7 +42,6 @@ from supervisor import (  # noqa: E402
     supnorm,
     sync,
 )
-from tests.supervisor.strategies import all_marked  # noqa: E402
 
 HIDDEN = "break"
 """Events whose name starts with this are unobservable."""
@@ -74,7 +73,7 @@ def cases(p: Automaton, b: Automaton, s: Automaton):
     seen = observable_events(p)
     fp, fs, fb = to_faudes(p), to_faudes(s), to_faudes(b)
     fo, fc = _names(seen), _names(p.controllable_events)
-    gp, gs = all_marked(p), all_marked(s)
+    gp, gs = p.every_state_marked(), s.every_state_marked()
     return [
         ("supnorm closed", lambda: supnorm(p, s, closed=True),
          _into(faudes.SupNormClosed, fp, fo, fs), s.n_states),

@@ -475,6 +475,15 @@ class Automaton:
                          product_states=self._product_states, name=self._name,
                          **lifted.event_flags())
 
+    def every_state_marked(self) -> Automaton:
+        """The same automaton with every state marked (labels, product states and event
+        flags kept): of an accessible automaton, its generated language as a marked one."""
+        return Automaton(self._n_states, self._events, self._controllable, self._src,
+                         self._event, self._dst, np.ones(self._n_states, dtype=bool),
+                         self._init, state_labels=self._state_labels,
+                         product_states=self._product_states, name=self._name, presorted=True,
+                         check=False, **self.event_flags())
+
     def renamed(self, name: str) -> Automaton:
         """The same automaton with another name."""
         return Automaton(self._n_states, self._events, self._controllable, self._src,

@@ -106,11 +106,7 @@ def prefix_closure(automaton: Automaton) -> Automaton:
     >>> p.n_states, bool(p.marked.all())   # the dead end after c is gone
     (3, True)
     """
-    trimmed = trim(automaton)
-    return Automaton(trimmed.n_states, trimmed.events, trimmed.controllable, trimmed.src,
-                     trimmed.event, trimmed.dst, np.ones(trimmed.n_states, dtype=bool),
-                     trimmed.init, state_labels=trimmed.state_labels, presorted=True,
-                     check=False, name=trimmed.name, **trimmed.event_flags())
+    return trim(automaton).every_state_marked()
 
 
 def _alphabet(*automata: Automaton) -> tuple[tuple[str, ...], np.ndarray]:

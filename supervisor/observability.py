@@ -67,22 +67,14 @@ def observability_violation(plant: Automaton, candidate: Automaton,
     if outside:
         raise ModelError(f"the candidate uses events outside the plant alphabet: {outside}")
     language = sync(plant, candidate)
-    language = accessible(_all_marked(language)) if closed else trim(language)
+    language = accessible(language).every_state_marked() if closed else trim(language)
     if language.n_states == 0:
         return None
     plant_state = language.state_tuples()[:, 0]
     table = language.table(plant.events)
     plant_table = plant.table(plant.events)
-    marked = language.marked if not closed else np.ones(language.n_states, dtype=bool)
-    check = _Decisions(table, plant_table, plant_state, marked, plant, closed)
+    check = _Decisions(table, plant_table, plant_state, language.marked, plant, closed)
     return _search(table, plant.observable, check, plant.events, language.init)
-
-
-def _all_marked(automaton: Automaton) -> Automaton:
-    return Automaton(automaton.n_states, automaton.events, automaton.controllable,
-                     automaton.src, automaton.event, automaton.dst,
-                     np.ones(automaton.n_states, dtype=bool), automaton.init, presorted=True,
-                     check=False, product_states=automaton.product_states)
 
 
 _CHUNK = 1 << 18

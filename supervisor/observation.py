@@ -16,9 +16,9 @@ import numpy as np
 from supervisor.automaton import Automaton
 from supervisor.composition import product, sync
 from supervisor.errors import ModelError
-from supervisor.languages import complement, language_equal, prefix_closure
+from supervisor.languages import complement, language_equal
 from supervisor.projection import project
-from supervisor.reachability import trim
+from supervisor.reachability import accessible, trim
 from supervisor.synthesis import supcon
 
 __all__ = ["is_normal", "observable_events", "supconnorm", "supnorm"]
@@ -73,13 +73,7 @@ def _flagged_as(automaton: Automaton, reference: Automaton) -> Automaton:
 
 def _closed(automaton: Automaton) -> Automaton:
     """The automaton of ``L(automaton)``: its accessible states, all marked."""
-    if automaton.n_states == 0:
-        return automaton
-    every = Automaton(automaton.n_states, automaton.events, automaton.controllable,
-                      automaton.src, automaton.event, automaton.dst,
-                      np.ones(automaton.n_states, dtype=bool), automaton.init,
-                      **automaton.event_flags())
-    return prefix_closure(every)
+    return accessible(automaton).every_state_marked()
 
 
 def supnorm(plant: Automaton, spec: Automaton, closed: bool = False,

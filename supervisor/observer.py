@@ -89,11 +89,7 @@ def observer_violation(automaton: Automaton, events: Iterable[str],
 def _with_marking(automaton: Automaton, kind: str) -> Automaton:
     """The accessible part, every state marked for the generated language."""
     reach = accessible(automaton)
-    if kind == "marked":
-        return reach
-    return Automaton(reach.n_states, reach.events, reach.controllable, reach.src, reach.event,
-                     reach.dst, np.ones(reach.n_states, dtype=bool), reach.init,
-                     presorted=True, check=False)
+    return reach if kind == "marked" else reach.every_state_marked()
 
 
 def _violation(automaton: Automaton, high: set[str]) -> Witness | None:

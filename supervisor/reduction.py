@@ -138,15 +138,9 @@ def localize(components: Sequence[Automaton], supervisor: Automaton,
         watched = plant_marked if keeps_marking else np.zeros_like(plant_marked)
         controller = _quotient(loop, _reduced_cells(loop, allowed, watched, own), loop.events)
         if not keeps_marking:
-            controller = _every_state_marked(controller)
+            controller = controller.every_state_marked()
         controllers.append(_observing(controller, own).renamed(f"LOC{k}"))
     return controllers
-
-
-def _every_state_marked(a: Automaton) -> Automaton:
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
-                     np.ones(a.n_states, dtype=bool), a.init, state_labels=a.state_labels,
-                     presorted=True, check=False, **a.event_flags())
 
 
 def _closed_loop(plants: list[Automaton], supervisor: Automaton, max_states):

@@ -57,16 +57,9 @@ def renamed_copy(automaton: Automaton, suffix: str = "2") -> Automaton:
         events=[rename[e] for e in automaton.events], states=range(automaton.n_states))
 
 
-def all_marked(a: Automaton) -> Automaton:
-    """``a`` with every state marked (event flags kept)."""
-    return Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
-                     np.ones(a.n_states, dtype=bool), a.init, presorted=True, check=False,
-                     **a.event_flags())
-
-
 def generated(a: Automaton) -> Automaton:
     """The automaton of ``L(a)`` as a marked language: accessible, every state marked."""
-    return all_marked(accessible(a))
+    return accessible(a).every_state_marked()
 
 
 def home_marked(a: Automaton) -> Automaton:

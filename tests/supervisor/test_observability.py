@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from supervisor import Automaton, ModelError, sync, trim
 from supervisor.observability import is_observable, observability_violation
 from supervisor.observation import is_normal, supconnorm
-from tests.supervisor.strategies import all_marked, automata
+from tests.supervisor.strategies import automata
 
 EVENTS = ("a", "b", "u", "v")          # a b controllable, u v not
 
@@ -103,7 +103,7 @@ def test_every_short_violation_is_found(case):
 @given(partially_observed())
 def test_normal_languages_are_observable_and_full_observation_observes_all(case):
     plant, candidate = case
-    if is_normal(plant, all_marked(sync(plant, candidate)), closed=True):
+    if is_normal(plant, sync(plant, candidate).every_state_marked(), closed=True):
         assert is_observable(plant, candidate, closed=True)
     seeing = Automaton(plant.n_states, plant.events, plant.controllable, plant.src,
                        plant.event, plant.dst, plant.marked, plant.init)

@@ -20,7 +20,7 @@ from supervisor import (
 )
 from supervisor.observation import is_normal, observable_events, supconnorm, supnorm
 from tests.supervisor.peer import faudes, from_faudes, lift, to_faudes
-from tests.supervisor.strategies import all_marked, automata
+from tests.supervisor.strategies import automata
 
 EVENTS = ("a", "b", "c")
 
@@ -53,8 +53,8 @@ def test_is_normal_agrees_with_libfaudes(pair, closed):
     plant, candidate = pair
     original = pair
     if closed:
-        plant = all_marked(accessible(plant))
-        candidate = all_marked(accessible(candidate))
+        plant = accessible(plant).every_state_marked()
+        candidate = accessible(candidate).every_state_marked()
     inside = trim(candidate)
     if inside.n_states == 0:
         return
@@ -140,7 +140,7 @@ def test_libfaudes_supnorm_is_ours_on_generated_languages(case):
     inside = _lifted_spec(plant, spec)
     expected = _peer_result(faudes.SupNorm, to_faudes(plant),
                             _peer_set(observable_events(plant)), to_faudes(inside))
-    assert _same_languages(supnorm(all_marked(plant), all_marked(inside)),
+    assert _same_languages(supnorm(plant.every_state_marked(), inside.every_state_marked()),
                            expected)
 
 
