@@ -33,11 +33,7 @@ from supervisor.errors import ModelError
 from supervisor.minimization import refine
 from supervisor.reachability import accessible
 
-__all__ = ["LOCALIZE_MARKING", "MERGE_CHAIN_LIMIT", "localize", "supreduce"]
-
-MERGE_CHAIN_LIMIT = 10**9
-"""Cell merges one attempt may chain through the successors before it is given up (and
-undone). Giving up early only merges less: every result is still a control congruence."""
+__all__ = ["LOCALIZE_MARKING", "localize", "supreduce"]
 
 
 def supreduce(plant: Automaton | Sequence[Automaton], supervisor: Automaton,
@@ -256,7 +252,7 @@ class _Cells:
             a, b = self.cell[p], self.cell[q]
             if a == b:
                 continue
-            if self._clash(a, b) or len(log) >= MERGE_CHAIN_LIMIT:
+            if self._clash(a, b):
                 self._undo(log)
                 first, second = self.cell[x], self.cell[y]
                 self.apart[first].add(second)
