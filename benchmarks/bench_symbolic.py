@@ -33,7 +33,8 @@ from benchmarks.peer import peak_added  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
 from models.automata import one_phase_abstraction, positioner_automaton  # noqa: E402
 from models.collisions import collision_mask  # noqa: E402
-from models.coordination import conflict_order, coordination_supervisor  # noqa: E402
+from models.coordination import coordination_supervisor  # noqa: E402
+from supervisor.ordering import breadth_first_graph_order  # noqa: E402
 from supervisor.symbolic import symbolic_supcon  # noqa: E402
 
 
@@ -53,7 +54,7 @@ def run_one_phase(case: dict) -> dict:
             mask = collision_mask(automata[i], automata[j])[:w_i, :w_j]
             if mask.any():
                 exclusions.append((i, j, mask))
-        order = conflict_order(range(case["n"]), [(i, j) for i, j, _ in exclusions])
+        order = breadth_first_graph_order(range(case["n"]), [(i, j) for i, j, _ in exclusions])
         started = time.perf_counter()
         sup = symbolic_supcon(plants, [], order=order, exclusions=exclusions)
         return sup, time.perf_counter() - started

@@ -39,6 +39,7 @@ from supervisor.budget import (
     parse_size,
     set_memory_budget,
 )
+from supervisor.modular import synthesize
 
 PAPER_SCENARIOS = 50
 RESULTS_ROOT = "fibersct_results"
@@ -50,19 +51,16 @@ def _synth(args: argparse.Namespace) -> int:
     plants = [supervisor.read_gen(p) for p in [args.plant, *args.extra_plant]]
     specs = [supervisor.read_gen(s) for s in [args.spec, *args.extra_spec]]
     started = time.perf_counter()
-    nodes = None
-    if args.engine == "symbolic":
-        from supervisor.symbolic import symbolic_supcon
-
-        symbolic = symbolic_supcon(plants, specs, max_nodes=args.max_nodes)
-        seconds = time.perf_counter() - started
-        states, transitions, nodes = symbolic.n_states, symbolic.n_transitions, symbolic.n_nodes
-        needs_explicit = args.output or args.minimize or states <= args.check_limit
-        sup = symbolic.to_explicit(max_states=args.max_states) if needs_explicit else None
-    else:
-        sup = supervisor.supcon(plants, specs, max_states=args.max_states)
-        seconds = time.perf_counter() - started
-        states, transitions = sup.n_states, sup.n_transitions
+    result = synthesize(plants, specs, engine=args.engine, max_states=args.max_states,
+                        max_nodes=args.max_nodes)
+    if result.error is not None:
+        raise result.error
+    seconds = time.perf_counter() - started
+    states, transitions = result.n_states, result.n_transitions
+    nodes = result.n_nodes if args.engine == "symbolic" else None
+    needs_explicit = (args.engine == "explicit" or args.output or args.minimize
+                      or states <= args.check_limit)
+    sup = result.to_explicit(max_states=args.max_states) if needs_explicit else None
     if args.minimize and sup is not None:
         sup = supervisor.minimize(sup)
         states, transitions = sup.n_states, sup.n_transitions

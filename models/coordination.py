@@ -12,14 +12,10 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
-import networkx as nx
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order
 
 from models.automata import PositionerAutomaton, positioner_automaton, sweep_samples
 from models.collisions import collision_mask, obstacle_mask, obstacle_spec
@@ -28,16 +24,14 @@ from models.geometry import clearance
 from models.planned_routes import planned_routes, with_planned_routes
 from models.plans import Plan, timed_plan
 from models.sweep import SWEEP_TOLERANCE_MM, step_displacement_mm
-from supervisor import Automaton, StateLimitError, supcon, supreduce
-from supervisor.symbolic import NodeLimitError, cudd_available, require_cudd, symbolic_supcon
+from supervisor import Automaton, supcon, supreduce
+from supervisor.modular import ENGINES, Part, available_engine, synthesize
+from supervisor.ordering import ORDERS
+from supervisor.problem import SynthesisProblem
+from supervisor.reachability import shortest_accepted_string
 
 __all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "Schedule",
-           "coordination_supervisor", "conflict_order", "replay", "shortest_accepted_string"]
-
-ENGINES = ("explicit", "symbolic", "auto")
-ORDERS = ("rcm", "bfs", "index")
-AUTO_SYMBOLIC_ABOVE = 10 ** 6
-"""``engine="auto"``: components whose plant product has more states go symbolic."""
+           "coordination_supervisor", "replay"]
 
 
 @dataclass
@@ -164,64 +158,6 @@ class CoordinationResult:
                           self.collision_masks)
 
 
-def shortest_accepted_string(automaton: Automaton) -> list[str]:
-    """A shortest event string from the initial state to a marked state (breadth-first)."""
-    if automaton.n_states == 0:
-        raise ValueError("an empty automaton accepts nothing")
-    if automaton.marked[automaton.init]:
-        return []
-    graph = csr_matrix((np.ones(automaton.n_transitions), (automaton.src, automaton.dst)),
-                       shape=(automaton.n_states,) * 2)
-    order, predecessor = breadth_first_order(graph, automaton.init, directed=True,
-                                             return_predecessors=True)
-    goal = next((int(s) for s in order if automaton.marked[s]), None)
-    if goal is None:
-        raise ValueError("no marked state is reachable")
-    path = [goal]
-    while path[-1] != automaton.init:
-        path.append(int(predecessor[path[-1]]))
-    path.reverse()
-    events = []
-    offsets = automaton.offsets
-    for u, v in zip(path[:-1], path[1:]):
-        row = slice(offsets[u], offsets[u + 1])
-        k = int(np.flatnonzero(automaton.dst[row] == v)[0])
-        events.append(automaton.events[int(automaton.event[row][k])])
-    return events
-
-
-def _product_counts(components: list[ComponentResult]) -> tuple[int, int]:
-    states = math.prod(c.states for c in components)
-    transitions = sum(c.transitions * (states // c.states) for c in components if c.states)
-    return states, transitions
-
-
-def conflict_order(positioners, edges) -> list[int]:
-    """A breadth-first order of a conflict graph (``positioners``, pair ``edges``): from a
-    node of least degree (the lowest index among ties), neighbours in index order, every
-    connected part in turn. Neighbours in conflict end up close in the order, which keeps
-    the symbolic supervisor's BDDs small (docs/symbolic.md measures it)."""
-    graph = nx.Graph()
-    graph.add_nodes_from(positioners)
-    graph.add_edges_from(edges)
-    order: list[int] = []
-    seen: set = set()
-    while len(order) < graph.number_of_nodes():
-        start = min((v for v in graph if v not in seen), key=lambda v: (graph.degree(v), v))
-        layer = [start]
-        seen.add(start)
-        while layer:
-            order += layer
-            following = []
-            for v in layer:
-                for w in sorted(graph.neighbors(v)):
-                    if w not in seen:
-                        seen.add(w)
-                        following.append(w)
-            layer = following
-    return order
-
-
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
@@ -254,12 +190,13 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         Per component: past it the component is "over_limit" (never a MemoryError); the
         explicit engine's limit.
     engine : {"explicit", "symbolic", "auto"}
-        ``explicit``: :func:`~supervisor.synthesis.supcon`; ``symbolic``:
-        :func:`~supervisor.symbolic.symbolic_supcon` on BDDs, positioners in ``order``;
-        ``auto``:
-        symbolic for components whose plant product passes ``AUTO_SYMBOLIC_ABOVE`` states
-        (explicit, with a warning, when ``dd.cudd`` is missing). The result has the same
-        fields either way; each component records its ``engine``.
+        The core's :func:`~supervisor.modular.synthesize`, which splits the plane into the
+        conflict graph's components: ``explicit``, :func:`~supervisor.synthesis.supcon`;
+        ``symbolic``, :func:`~supervisor.symbolic.symbolic_supcon` on BDDs, positioners in
+        ``order``; ``auto``, symbolic for components whose plant product passes
+        :data:`~supervisor.modular.AUTO_SYMBOLIC_ABOVE` states (explicit, with a warning,
+        when ``dd.cudd`` is missing). The result has the same fields either way; each
+        component records its ``engine``.
     max_nodes : int, optional
         The symbolic engine's limit (BDD nodes); past it the component is "over_limit".
     pair_check : bool
@@ -268,11 +205,12 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         supervisor, projected onto the pair, would be a controllable nonblocking behaviour of
         the pair; docs/coordination.md), and the result is "empty" naming the pair, without
         the component's synthesis.
-    order : {"rcm", "bfs", "index"}
-        The symbolic engine's order of the positioners: reverse Cuthill–McKee of the
-        conflict graph (the default, fastest in docs/symbolic.md's measurements),
-        breadth-first in the conflict graph (:func:`conflict_order`), or by index (the
-        hexagonal spiral).
+    order : {"rcm", "bfs", "index", "shared"}
+        The symbolic engine's order of the positioners (:mod:`supervisor.ordering`, each
+        obstacle spec right after its positioner): reverse Cuthill–McKee of the conflict
+        graph (the default, fastest in docs/symbolic.md's measurements), breadth-first in
+        the conflict graph, by index (the hexagonal spiral), or the core's default
+        (``"shared"``, a reversed depth-first walk).
 
     Examples
     --------
@@ -297,17 +235,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                                          max_states=max_states, engine=engine,
                                          max_nodes=max_nodes, order=order,
                                          pair_check=pair_check))
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    engine = available_engine(engine, stacklevel=3)
     if order not in ORDERS:
         raise ValueError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
-    symbolic_ok = cudd_available()
-    if engine == "symbolic" and not symbolic_ok:
-        require_cudd()  # raises the ImportError that says how to install dd.cudd
-    if engine == "auto" and not symbolic_ok:
-        warnings.warn("dd.cudd is not installed: engine='auto' uses the explicit engine "
-                      "(pip install dd)", RuntimeWarning, stacklevel=2)
-        engine = "explicit"
     started = time.perf_counter()
     assigned = np.flatnonzero(assignment.target_of >= 0).tolist()
     automata = {i: positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg,
@@ -335,8 +265,6 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
             reasons.append(f"home pose of positioner {i} collides with a static neighbour")
         if blocked.any():
             obstacle_specs[i] = obstacle_spec(focal_plane, i, automata[i], static, still_poses)
-    conflicts = nx.Graph()
-    conflicts.add_nodes_from(assigned)
     pair_masks: dict[tuple[int, int], np.ndarray] = {}
     for i, j in focal_plane.neighbours.tolist():
         if not (is_assigned[i] and is_assigned[j]):
@@ -346,61 +274,28 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
             continue
         if mask[automata[i].target_state, automata[j].target_state]:
             reasons.append(f"target poses of positioners {i} and {j} collide")
-        conflicts.add_edge(i, j)
         pair_masks[(i, j)] = mask
     specs_done = time.perf_counter()
 
-    components: list[ComponentResult] = []
-    status, reason = "ok", ""
-    groups = sorted((sorted(c) for c in nx.connected_components(conflicts)),
-                    key=lambda c: c[0])
     blocking: list[tuple[int, int]] = []
     if not reasons and pair_check:
         blocking = _blocking_pairs(automata, pair_masks, obstacle_specs)
         reasons = [f"positioners {i} and {j} block each other (their pair has no complete "
                    "coordination)" for i, j in blocking]
+    components: list[ComponentResult] = []
+    states = transitions = 0
+    status, reason = "ok", ""
     if reasons:
         status, reason = "empty", "; ".join(reasons)
+    elif not assigned:
+        states = 1                                  # nothing moves: the one-state supervisor
     else:
-        for group in groups:
-            t0 = time.perf_counter()
-            plants = [automata[i].automaton for i in group]
-            position = {i: x for x, i in enumerate(group)}
-            # pair specifications as state-pair exclusions (TCT's mutex): the composition
-            # then encodes the positioners only, not the pairs
-            exclusions = [(position[i], position[j], mask)
-                          for (i, j), mask in pair_masks.items() if i in position]
-            specs = [obstacle_specs[i] for i in group if i in obstacle_specs]
-            plant_states = math.prod(p.n_states for p in plants)
-            use = engine if engine != "auto" else (
-                "symbolic" if plant_states > AUTO_SYMBOLIC_ABOVE else "explicit")
-            try:
-                if use == "symbolic":
-                    sup = _symbolic(group, plants, specs, exclusions, pair_masks,
-                                    [i for i in group if i in obstacle_specs], max_nodes,
-                                    order, reversible=not specs and _undoable(
-                                        [automata[i] for i in group], exclusions))
-                else:
-                    sup = supcon(plants, specs, max_states=max_states, exclusions=exclusions)
-            except (StateLimitError, NodeLimitError) as error:
-                components.append(ComponentResult(tuple(group), plant_states, 0, 0,
-                                                  time.perf_counter() - t0, "over_limit",
-                                                  str(error), engine=use))
-                status = "over_limit"
-                reason = f"component of positioners {group}: {error}"
-                break
-            seconds = time.perf_counter() - t0
-            nodes = sup.n_nodes if use == "symbolic" else 0
-            if sup.n_states == 0:
-                components.append(ComponentResult(tuple(group), plant_states, 0, 0, seconds,
-                                                  "empty", "no complete coordination", sup,
-                                                  use, nodes))
-                status, reason = "empty", f"no complete coordination of positioners {group}"
-                break
-            components.append(ComponentResult(tuple(group), plant_states, sup.n_states,
-                                              sup.n_transitions, seconds, "ok", "", sup, use,
-                                              nodes))
-    states, transitions = _product_counts(components) if status == "ok" else (0, 0)
+        sup = _synthesis(assigned, automata, pair_masks, obstacle_specs, engine, order,
+                         max_states, max_nodes)
+        components = [_component(part, assigned) for part in sup.parts]
+        status, reason = sup.status, next((_failure(c) for c in components
+                                           if c.status != "ok"), "")
+        states, transitions = sup.n_states, sup.n_transitions
     done = time.perf_counter()
     return CoordinationResult(status, reason, states, transitions, components, automata,
                               dict(geometry=geometry_done - started,
@@ -408,6 +303,43 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                                    synthesis=done - specs_done),
                               conflict_pairs=sorted(pair_masks), collision_masks=pair_masks,
                               blocking_pairs=blocking)
+
+
+def _synthesis(assigned: list[int], automata, pair_masks, obstacle_specs, engine: str,
+               order: str, max_states, max_nodes):
+    """One call into the core: the positioners as plant components, the pair
+    specifications as state-pair exclusions (TCT's mutex: the composition then encodes the
+    positioners only, not the pairs), the obstacle specs as spec components; the core
+    splits it into the conflict graph's components."""
+    position = {i: x for x, i in enumerate(assigned)}
+    with_spec = [i for i in assigned if i in obstacle_specs]
+    problem = SynthesisProblem(tuple(automata[i].automaton for i in assigned),
+                               tuple(obstacle_specs[i] for i in with_spec),
+                               tuple((position[i], position[j], mask)
+                                     for (i, j), mask in pair_masks.items()))
+
+    def reversible(plants: tuple[int, ...]) -> bool:
+        return _undoable([automata[assigned[k]] for k in plants],
+                         problem.part(plants, ()).exclusions)
+
+    return synthesize(problem, engine=engine, order=order, max_states=max_states,
+                      max_nodes=max_nodes, reversible=reversible)
+
+
+def _failure(component: ComponentResult) -> str:
+    group = list(component.positioners)
+    if component.status == "empty":
+        return f"no complete coordination of positioners {group}"
+    return f"component of positioners {group}: {component.reason}"
+
+
+def _component(part: Part, assigned: list[int]) -> ComponentResult:
+    """A part of the core's result, in positioners."""
+    positioners = tuple(assigned[k] for k in part.plants)
+    reason = {"ok": "", "empty": "no complete coordination"}.get(part.status, str(part.error))
+    return ComponentResult(positioners, part.plant_states, part.n_states, part.n_transitions,
+                           part.seconds, part.status, reason, part.supervisor, part.engine,
+                           part.n_nodes)
 
 
 def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
@@ -481,31 +413,6 @@ def _undoable(automata: list[PositionerAutomaton], exclusions) -> bool:
                     and not (mask[ends] & ~mask[moving]).any()):
                 return False
     return True
-
-
-def _symbolic(group, plants, specs, exclusions, pair_masks, with_spec, max_nodes, order,
-              reversible=False):
-    """The symbolic supervisor of one component: positioners in the chosen order, each
-    obstacle spec right after its positioner; ``reversible``: see :func:`_undoable`."""
-    position = {i: x for x, i in enumerate(group)}
-    edges = [(i, j) for i, j in pair_masks if i in position]
-    if order == "bfs":
-        order_of = conflict_order(group, edges)
-    elif order == "rcm":
-        graph = nx.Graph()
-        graph.add_nodes_from(group)
-        graph.add_edges_from(edges)
-        order_of = list(nx.utils.reverse_cuthill_mckee_ordering(graph))
-    else:
-        order_of = sorted(group)
-    spec_index = {i: len(plants) + x for x, i in enumerate(with_spec)}
-    order = []
-    for i in order_of:
-        order.append(position[i])
-        if i in spec_index:
-            order.append(spec_index[i])
-    return symbolic_supcon(plants, specs, order=order, exclusions=exclusions,
-                           max_nodes=max_nodes, reversible=reversible)
 
 
 @dataclass

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from supervisor.encoding import ProductStates
-from supervisor.errors import ModelError
+from supervisor.errors import ModelError, StateLimitError
 
 __all__ = ["Automaton"]
 
@@ -483,6 +483,53 @@ class Automaton:
                          self._init, state_labels=self._state_labels,
                          product_states=self._product_states, name=self._name, presorted=True,
                          check=False, **self.event_flags())
+
+    def run(self, events: Iterable[Hashable]) -> int:
+        """The state an event string leads to from the initial state, or -1 where it leaves
+        the generated language (an event outside the alphabet leaves it too)."""
+        if self._n_states == 0:
+            return -1
+        state = self._init
+        index: dict[Hashable, int] = {e: k for k, e in enumerate(self._events)}
+        offsets = self.offsets
+        for name in events:
+            e = index.get(name)
+            if e is None:
+                return -1
+            row = slice(offsets[state], offsets[state + 1])
+            hit = np.flatnonzero(self._event[row] == e)
+            if hit.size == 0:
+                return -1
+            state = int(self._dst[row][hit[0]])
+        return state
+
+    def generates(self, events: Iterable[Hashable]) -> bool:
+        """Whether the event string is in the generated (closed) language.
+
+        >>> a = Automaton.from_transitions([(0, "a", 1), (1, "b", 0)], 0, [0])
+        >>> a.generates(["a"]), a.accepts(["a"]), a.accepts(["a", "b"]), a.generates(["b"])
+        (True, False, True, False)
+        """
+        return self.run(events) >= 0
+
+    def accepts(self, events: Iterable[Hashable]) -> bool:
+        """Whether the event string is in the marked language."""
+        state = self.run(events)
+        return state >= 0 and bool(self._marked[state])
+
+    def shortest_accepted_string(self) -> list[str]:
+        """A shortest event string from the initial state to a marked state
+        (:func:`~supervisor.reachability.shortest_accepted_string`)."""
+        from supervisor.reachability import shortest_accepted_string
+
+        return shortest_accepted_string(self)
+
+    def to_explicit(self, max_states: int | None = None) -> Automaton:
+        """The automaton itself (the :class:`~supervisor.problem.Supervisor` protocol's
+        explicit form); :class:`StateLimitError` past ``max_states``."""
+        if max_states is not None and self._n_states > max_states:
+            raise StateLimitError("to_explicit", self._n_states, max_states)
+        return self
 
     def renamed(self, name: str) -> Automaton:
         """The same automaton with another name."""

@@ -7,20 +7,38 @@ They are *nonconflicting* when the product of their (trim) languages is nonblock
 supervisor on its *local plant*, the plant components that share an event with the spec;
 when the plant components are asynchronous (no shared events) and the local supervisors are
 nonconflicting, their conjunction is the monolithic supervisor's language.
+
+:func:`synthesize` is the exact special case, and the one synthesis entry point of the core:
+where the plant splits into parts that share no event and no constraint
+(:meth:`~supervisor.problem.SynthesisProblem.independent_parts`), each part gets its own
+supervisor, on the engine chosen per part, and the whole supervisor is their product, kept as
+a :class:`ProductSupervisor` with exact product counts.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+import math
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 from supervisor.automaton import Automaton
 from supervisor.composition import sync
-from supervisor.errors import ModelError
+from supervisor.errors import ModelError, StateLimitError
+from supervisor.ordering import component_order
+from supervisor.problem import Exclusion, SynthesisProblem
 from supervisor.reachability import trim
+from supervisor.symbolic import cudd_available, require_cudd, symbolic_supcon
 from supervisor.synthesis import is_nonblocking, supcon
 
-__all__ = ["LocalModular", "is_nonconflicting", "local_modular_supcon"]
+__all__ = ["AUTO_SYMBOLIC_ABOVE", "ENGINES", "LocalModular", "Part", "ProductSupervisor",
+           "available_engine", "is_nonconflicting", "local_modular_supcon", "synthesize"]
+
+ENGINES = ("explicit", "symbolic", "auto")
+AUTO_SYMBOLIC_ABOVE = 10 ** 6
+"""``engine="auto"``: parts whose plant product has more states go symbolic."""
 
 
 def is_nonconflicting(automata: Sequence[Automaton], max_states: int | None = None) -> bool:
@@ -112,3 +130,244 @@ def local_modular_supcon(plants: Sequence[Automaton], specs: Sequence[Automaton]
     parts = supervisors + free
     together = sync(parts, max_states=max_states) if len(parts) > 1 else parts[0]
     return LocalModular(supervisors, locals_, is_nonblocking(together))
+
+
+@dataclass
+class Part:
+    """One independent part of a synthesis problem and its supervisor.
+
+    Attributes
+    ----------
+    plants, specs : tuple of int
+        Its plant and spec components (indices into the problem's).
+    plant_states : int
+        States of its plant product (exact).
+    status : str
+        ``"ok"``, ``"empty"`` (no nonblocking controllable behaviour) or ``"over_limit"``
+        (``error`` says which limit).
+    engine : str
+        ``"explicit"`` or ``"symbolic"``.
+    seconds : float
+    supervisor : Automaton or SymbolicSupervisor or None
+        None when over the limit.
+    error : StateLimitError or None
+    """
+
+    plants: tuple[int, ...]
+    specs: tuple[int, ...]
+    plant_states: int
+    status: str
+    engine: str
+    seconds: float
+    supervisor: Any = field(default=None, repr=False)
+    error: StateLimitError | None = field(default=None, repr=False)
+
+    @property
+    def n_states(self) -> int:
+        return 0 if self.supervisor is None else self.supervisor.n_states
+
+    @property
+    def n_transitions(self) -> int:
+        return 0 if self.supervisor is None else self.supervisor.n_transitions
+
+    @property
+    def n_nodes(self) -> int:
+        """BDD nodes of a symbolic part's supervisor (0 for an explicit one)."""
+        return getattr(self.supervisor, "n_nodes", 0)
+
+
+@dataclass
+class ProductSupervisor:
+    """The supervisor of a problem as the product of its independent parts' supervisors
+    (see :func:`synthesize`); it answers the :class:`~supervisor.problem.Supervisor`
+    protocol.
+
+    Attributes
+    ----------
+    problem : SynthesisProblem
+    parts : list of Part
+        In order of their first plant component, up to the first part that is not ``"ok"``
+        (the others are not synthesized: the product is empty or unknown anyway).
+    status : str
+        ``"ok"``, or the status of the first part that is not.
+    n_states, n_transitions : int
+        Exact sizes of the product, ``Π S_c`` and ``Σ_c T_c · Π_{d≠c} S_d`` (0 unless ok).
+    """
+
+    problem: SynthesisProblem = field(repr=False)
+    parts: list[Part]
+
+    @property
+    def status(self) -> str:
+        return next((p.status for p in self.parts if p.status != "ok"), "ok")
+
+    @property
+    def error(self) -> StateLimitError | None:
+        """The limit a part met (``status == "over_limit"``), else None."""
+        return next((p.error for p in self.parts if p.error is not None), None)
+
+    @property
+    def n_states(self) -> int:
+        if self.status != "ok":
+            return 0
+        return math.prod(p.n_states for p in self.parts)
+
+    @property
+    def n_transitions(self) -> int:
+        states = self.n_states
+        return sum(p.n_transitions * (states // p.n_states) for p in self.parts) if states else 0
+
+    @property
+    def n_nodes(self) -> int:
+        return sum(p.n_nodes for p in self.parts)
+
+    def _projections(self, events: Sequence[str]) -> list[list[str]] | None:
+        """The string cut into each part's events (None: an event of no part)."""
+        part_of = {}
+        for x, p in enumerate(self.parts):
+            for k in p.plants:
+                for e in self.problem.plants[k].events:
+                    part_of[e] = x
+        cut: list[list[str]] = [[] for _ in self.parts]
+        for e in events:
+            if e not in part_of:
+                return None
+            cut[part_of[e]].append(e)
+        return cut
+
+    def accepts(self, events: Sequence[str]) -> bool:
+        """Whether the event string is in the marked language: each part accepts its own
+        events of it (the parts share none)."""
+        cut = self._projections(events) if self.status == "ok" else None
+        return cut is not None and all(p.supervisor.accepts(c) for p, c in zip(self.parts, cut))
+
+    def generates(self, events: Sequence[str]) -> bool:
+        """Whether the event string is in the generated (closed) language."""
+        cut = self._projections(events) if self.status == "ok" else None
+        return cut is not None and all(p.supervisor.generates(c)
+                                       for p, c in zip(self.parts, cut))
+
+    def shortest_accepted_string(self) -> list[str]:
+        """A shortest accepted string: the parts' shortest strings one after the other."""
+        if self.status != "ok":
+            raise ValueError(f"no accepted string: the supervisor is {self.status}")
+        return [e for p in self.parts for e in p.supervisor.shortest_accepted_string()]
+
+    def to_explicit(self, max_states: int | None = 1_000_000) -> Automaton:
+        """The product as one explicit automaton (:class:`StateLimitError` past
+        ``max_states``); the empty automaton over the plant alphabet unless ok."""
+        if self.status != "ok":
+            if self.status == "over_limit":
+                raise self.error  # type: ignore[misc]
+            return Automaton.empty(self.problem.events, self.problem.controllable)
+        if max_states is not None and self.n_states > max_states:
+            raise StateLimitError("to_explicit", self.n_states, max_states)
+        explicit = [p.supervisor.to_explicit(max_states) for p in self.parts]
+        return explicit[0] if len(explicit) == 1 else sync(explicit, max_states=max_states)
+
+
+def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
+               spec: Automaton | Sequence[Automaton] = (),
+               exclusions: Sequence[Exclusion] = (), *, engine: str = "explicit",
+               order: str | Callable[[SynthesisProblem], Sequence[int]] = "shared",
+               max_states: int | None = None, max_nodes: int | None = None,
+               reversible: Callable[[tuple[int, ...]], bool] | None = None
+               ) -> ProductSupervisor:
+    """The supervisor of a problem, part by independent part, on the engine of choice.
+
+    Parameters
+    ----------
+    plant, spec, exclusions
+        As for :func:`~supervisor.synthesis.supcon` (or ``plant`` a
+        :class:`~supervisor.problem.SynthesisProblem`).
+    engine : {"explicit", "symbolic", "auto"}
+        :func:`~supervisor.synthesis.supcon`, :func:`~supervisor.symbolic.symbolic_supcon`,
+        or per part: symbolic when its plant product passes :data:`AUTO_SYMBOLIC_ABOVE`
+        states (explicit, with a warning, when ``dd.cudd`` is missing).
+    order : str or callable
+        The symbolic engine's variable order of each part: a name of
+        :data:`~supervisor.ordering.ORDERS`, or a function of the part's problem.
+    max_states, max_nodes : int, optional
+        Each part's limit on the explicit engine (states) and on the symbolic one (BDD
+        nodes): past it the part is ``"over_limit"``, never a MemoryError.
+    reversible : callable, optional
+        ``reversible(plant indices)``: the caller's promise, for a part without specs, that
+        :func:`~supervisor.symbolic.symbolic_supcon`'s ``reversible`` holds (symbolic
+        parts only).
+
+    Returns
+    -------
+    ProductSupervisor
+
+    Examples
+    --------
+    Two copies of Wonham's small factory that share nothing: two parts of 6 states, a
+    product of 36, found without building it.
+
+    >>> def factory(k):
+    ...     m1 = Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 0)], 0, [0],
+    ...                                     [f"a{k}"])
+    ...     m2 = Automaton.from_transitions([(0, f"c{k}", 1), (1, f"d{k}", 0)], 0, [0],
+    ...                                     [f"c{k}"])
+    ...     buffer = Automaton.from_transitions([(0, f"b{k}", 1), (1, f"c{k}", 0)], 0, [0],
+    ...                                         [f"c{k}"])
+    ...     return [m1, m2], buffer
+    >>> (p0, s0), (p1, s1) = factory(0), factory(1)
+    >>> sup = synthesize(p0 + p1, [s0, s1])
+    >>> [(part.plants, part.specs, part.n_states) for part in sup.parts]
+    [((0, 1), (0,), 6), ((2, 3), (1,), 6)]
+    >>> sup.n_states, sup.n_transitions, sup.to_explicit().n_transitions
+    (36, 96, 96)
+    >>> sup.accepts(["a1", "a0", "b0", "b1"]), sup.accepts(["a0"])
+    (False, False)
+    >>> sup.accepts(["a1", "a0", "b0", "c0", "d0", "b1", "c1", "d1"])
+    True
+    """
+    engine = available_engine(engine, stacklevel=3)
+    problem = SynthesisProblem.of(plant, spec, exclusions)
+    parts: list[Part] = []
+    for plants, specs in problem.independent_parts():
+        part = _synthesize_part(problem, tuple(plants), tuple(specs), engine, order,
+                                max_states, max_nodes, reversible)
+        parts.append(part)
+        if part.status != "ok":
+            break
+    return ProductSupervisor(problem, parts)
+
+
+def available_engine(engine: str, stacklevel: int = 2) -> str:
+    """``engine`` checked: ``"symbolic"`` without ``dd.cudd`` raises the ImportError that
+    says how to install it; ``"auto"`` without it warns and becomes ``"explicit"``."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "symbolic":
+        require_cudd()
+    if engine == "auto" and not cudd_available():
+        warnings.warn("dd.cudd is not installed: engine='auto' uses the explicit engine "
+                      "(pip install dd)", RuntimeWarning, stacklevel=stacklevel)
+        return "explicit"
+    return engine
+
+
+def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
+                     specs: tuple[int, ...], engine: str, order, max_states, max_nodes,
+                     reversible) -> Part:
+    started = time.perf_counter()
+    local = problem.part(plants, specs) if len(plants) < len(problem.plants) else problem
+    size = local.plant_states
+    use = engine if engine != "auto" else (
+        "symbolic" if size > AUTO_SYMBOLIC_ABOVE else "explicit")
+    try:
+        if use == "symbolic":
+            chosen = (order(local) if callable(order) else
+                      component_order(local.plants, local.specs, local.exclusions, order))
+            sup: Any = symbolic_supcon(local, order=chosen, max_nodes=max_nodes,
+                                       reversible=bool(not specs and reversible is not None
+                                                       and reversible(plants)))
+        else:
+            sup = supcon(local, max_states=max_states)
+    except StateLimitError as error:
+        return Part(plants, specs, size, "over_limit", use, time.perf_counter() - started,
+                    error=error)
+    status = "ok" if sup.n_states else "empty"
+    return Part(plants, specs, size, status, use, time.perf_counter() - started, sup)

@@ -9,7 +9,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from supervisor.automaton import Automaton
 
 __all__ = ["accessible", "coaccessible", "trim", "reachable_mask", "group_by_key",
-           "concatenated_ranges"]
+           "concatenated_ranges", "shortest_accepted_string"]
 
 
 _LEVELS_IN_NUMPY = 512  # breadth-first levels searched with array operations before csgraph
@@ -171,3 +171,40 @@ def trim(automaton: Automaton) -> Automaton:
     (2, 1)
     """
     return automaton.restrict(accessible_mask(automaton) & coaccessible_mask(automaton))
+
+
+def shortest_accepted_string(automaton: Automaton) -> list[str]:
+    """A shortest event string from the initial state to a marked state (breadth-first;
+    among the shortest, the one found first with transitions in stored order).
+
+    Raises ValueError when the automaton is empty or no marked state is reachable.
+
+    Examples
+    --------
+    >>> a = Automaton.from_transitions([(0, "a", 1), (1, "b", 2), (0, "c", 2)], 0, [2])
+    >>> shortest_accepted_string(a)
+    ['c']
+    """
+    if automaton.n_states == 0:
+        raise ValueError("an empty automaton accepts nothing")
+    if automaton.marked[automaton.init]:
+        return []
+    graph = scipy.sparse.csr_matrix((np.ones(automaton.n_transitions),
+                                     (automaton.src, automaton.dst)),
+                                    shape=(automaton.n_states,) * 2)
+    order, predecessor = breadth_first_order(graph, automaton.init, directed=True,
+                                             return_predecessors=True)
+    goal = next((int(s) for s in order if automaton.marked[s]), None)
+    if goal is None:
+        raise ValueError("no marked state is reachable")
+    path = [goal]
+    while path[-1] != automaton.init:
+        path.append(int(predecessor[path[-1]]))
+    path.reverse()
+    events = []
+    offsets = automaton.offsets
+    for u, v in zip(path[:-1], path[1:]):
+        row = slice(offsets[u], offsets[u + 1])
+        k = int(np.flatnonzero(automaton.dst[row] == v)[0])
+        events.append(automaton.events[int(automaton.event[row][k])])
+    return events

@@ -26,17 +26,15 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from functools import cached_property
-from typing import Any
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import depth_first_order
 
 from supervisor.automaton import Automaton
 from supervisor.budget import format_size, memory_budget
 from supervisor.composition import union_alphabet
 from supervisor.errors import StateLimitError
-from supervisor.synthesis import synthesis_inputs
+from supervisor.ordering import shared_event_order
+from supervisor.problem import Exclusion, SynthesisProblem
 
 __all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
            "shared_event_order",
@@ -347,6 +345,34 @@ class SymbolicSupervisor:
             nxt[k] = int(a.dst[row][hit[0]])
         return tuple(nxt)
 
+    def _run(self, events: Sequence[str]) -> tuple | None:
+        """The state an event string leads to inside the supervisor, or None."""
+        if self.n_states == 0:
+            return None
+        owners = self._problem.owners
+        state: tuple | None = tuple(int(a.init) for a in self.components)
+        for name in events:
+            if state is None or not self._member(state) or name not in owners:
+                return None
+            state = self._successor(state, name)
+        return state if state is not None and self._member(state) else None
+
+    def generates(self, events: Sequence[str]) -> bool:
+        """Whether the event string is in the supervisor's generated (closed) language."""
+        return self._run(events) is not None
+
+    def accepts(self, events: Sequence[str]) -> bool:
+        """Whether the event string is in the supervisor's marked language.
+
+        >>> m = Automaton.from_transitions([(0, "a", 1), (1, "b", 0)], 0, [0], ["a"])
+        >>> sup = symbolic_supcon(m, [])
+        >>> sup.accepts(["a", "b"]), sup.accepts(["a"]), sup.generates(["a"])
+        (True, False, True)
+        """
+        state = self._run(events)
+        return state is not None and all(bool(a.marked[x])
+                                         for a, x in zip(self.components, state))
+
     def to_explicit(self, max_states: int | None = 1_000_000) -> Automaton:
         """The supervisor as an explicit :class:`Automaton` (states numbered in sorted tuple
         order); :class:`StateLimitError` past ``max_states``."""
@@ -601,10 +627,10 @@ def _preimage(bdd, enc, components, relation, u):
     return and_exists(relation, bdd.let(enc.renaming(components, "x", "y"), u), qvars)
 
 
-def symbolic_supcon(plant: Automaton | Sequence[Automaton],
-                    spec: Automaton | Sequence[Automaton],
+def symbolic_supcon(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
+                    spec: Automaton | Sequence[Automaton] = (),
                     order: Sequence[int] | None = None, reorder: bool = False,
-                    exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
+                    exclusions: Sequence[Exclusion] = (),
                     max_nodes: int | None = None,
                     reversible: bool = False) -> SymbolicSupervisor:
     """The supremal controllable nonblocking supervisor, computed on BDDs.
@@ -616,7 +642,8 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     Parameters
     ----------
     plant, spec : Automaton or list of Automaton
-        ``spec`` may be an empty list.
+        ``spec`` may be an empty list. Or ``plant`` a
+        :class:`~supervisor.problem.SynthesisProblem` (checked as ``supcon`` checks it).
     order : sequence of int, optional
         The order of the components (plant components first, numbered ``0..``, then the spec
         components) in the variable order; each component's bits are contiguous. Default:
@@ -660,16 +687,17 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton],
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
-    if reversible and (isinstance(spec, Automaton) or len(list(spec))):
+    problem = SynthesisProblem.of(plant, spec, exclusions)
+    if reversible and problem.specs:
         raise ValueError("reversible=True is a promise about the plant and its exclusions: "
                          "it takes no spec components")
-    return _within_budget(plant, spec, order, reorder, exclusions, max_nodes,
+    return _within_budget(problem, order, reorder, max_nodes,
                           "reversible" if reversible else "supcon")
 
 
 def symbolic_reachable(plant: Automaton | Sequence[Automaton],
                        order: Sequence[int] | None = None,
-                       exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
+                       exclusions: Sequence[Exclusion] = (),
                        max_nodes: int | None = None) -> SymbolicSupervisor:
     """The reachable part of a product whose excluded state pairs are removed, on BDDs.
 
@@ -694,10 +722,11 @@ def symbolic_reachable(plant: Automaton | Sequence[Automaton],
     >>> reach.n_states, reach.n_transitions
     (3, 4)
     """
-    return _within_budget(plant, [], order, False, exclusions, max_nodes, "reachable")
+    return _within_budget(SynthesisProblem.of(plant, [], exclusions), order, False, max_nodes,
+                          "reachable")
 
 
-def _within_budget(plant, spec, order, reorder, exclusions, max_nodes, goal):
+def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal):
     """:func:`_synthesize` under the memory budget: running out of it (CUDD's cap, or
     Python's memory) is a :class:`NodeLimitError` that says where, never a MemoryError.
     ``goal``: ``"supcon"``, ``"reachable"`` or ``"reversible"`` (the reachable set is the
@@ -705,8 +734,7 @@ def _within_budget(plant, spec, order, reorder, exclusions, max_nodes, goal):
     memory = memory_budget()
     progress: dict = {"where": "encoding the components", "nodes": 0}
     try:
-        return _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
-                           progress, goal)
+        return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal)
     except (MemoryError, ValueError) as error:
         if isinstance(error, ValueError) and "NULL" not in str(error):
             raise
@@ -725,62 +753,16 @@ def _nodes(progress: dict) -> int:
 _NODE_BYTES = 40
 """CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
 
-def shared_event_order(components: Sequence[Automaton],
-                       exclusions: Sequence[tuple[int, int, Any]] = ()) -> list[int]:
-    """The default variable order of the components: a depth-first walk of the graph that
-    joins two components when they share an event or an exclusion, each connected part
-    from its least connected component, then reversed, so that components that interact sit
-    close: a chain of machines and buffers interleaves, a ring of philosophers and forks is
-    walked around.
-
-    Measured (``symbolic_supcon``, the issue's hand orders beside): Wonham's factory chain
-    of 40 machines, 16.1 s against 14.8 s; 30 dining philosophers, 1.1 s against 1.3 s. The
-    walk unreversed ran the philosophers in 29.7 s (each philosopher then follows its left
-    fork instead of preceding it), and reverse Cuthill–McKee, which folds the ring, in 8.7 s.
-
-    Examples
-    --------
-    >>> m = [Automaton.from_transitions([(0, f"s{k}", 1), (1, f"f{k}", 0)], 0, [0])
-    ...      for k in range(3)]
-    >>> b = [Automaton.from_transitions([(0, f"f{k}", 1), (1, f"s{k + 1}", 0)], 0, [0])
-    ...      for k in range(2)]
-    >>> shared_event_order(m + b)     # machines 0 1 2, buffers 3 4: interleaved
-    [2, 4, 1, 3, 0]
-    """
-    n = len(components)
-    owners: dict[str, list[int]] = {}
-    for k, a in enumerate(components):
-        for e in a.events:
-            owners.setdefault(e, []).append(k)
-    pairs = {(i, j) for ks in owners.values() for i in ks for j in ks if i != j}
-    pairs |= {(int(k), int(l)) for k, l, _ in exclusions} | {(int(l), int(k))
-                                                            for k, l, _ in exclusions}
-    if not pairs:
-        return list(range(n))
-    rows, cols = zip(*sorted(pairs))
-    graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-    degree = np.diff(graph.indptr)
-    order: list[int] = []
-    placed = np.zeros(n, dtype=bool)
-    for start in sorted(range(n), key=lambda k: (degree[k], k)):
-        if not placed[start]:
-            walk = depth_first_order(graph, start, directed=False,
-                                     return_predecessors=False).tolist()
-            order += walk
-            placed[walk] = True
-    return order[::-1]
-
-
 _CHECK_INTERVAL_S = 0.25
 """Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
 
 
-def _synthesize(plant, spec, order, reorder, exclusions, max_nodes, memory,
+def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                 progress, goal="supcon") -> SymbolicSupervisor:
     started = time.perf_counter()
     cudd = require_cudd()
-    plants, specs = synthesis_inputs(plant, spec, exclusions)
-    components = plants + specs
+    plants, exclusions = list(source.plants), source.exclusions
+    components = plants + list(source.specs)
     n_plants = len(plants)
     events, controllable = union_alphabet(components)
     order = (shared_event_order(components, exclusions) if order is None

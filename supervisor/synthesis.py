@@ -7,63 +7,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from supervisor.automaton import Automaton
-from supervisor.composition import PLANT, SPEC, compose, union_alphabet
-from supervisor.errors import ModelError
+from supervisor.composition import PLANT, SPEC, compose
+from supervisor.problem import Exclusion, SynthesisProblem
 from supervisor.reachability import accessible_mask, coaccessible_mask, reachable_mask
 
 __all__ = ["supcon", "is_controllable", "is_nonblocking", "controllable_nonblocking_states"]
-
-
-def _components(model: Automaton | Sequence[Automaton], what: str) -> list[Automaton]:
-    if isinstance(model, Automaton):
-        return [model]
-    parts = list(model)
-    if not parts:
-        raise ModelError(f"the {what} needs at least one automaton")
-    for p in parts:
-        if not isinstance(p, Automaton):
-            raise TypeError(f"the {what} must be an Automaton or a list of them, "
-                            f"got {type(p).__name__}")
-    return parts
-
-
-def synthesis_inputs(plant, spec, exclusions=()) -> tuple[list[Automaton], list[Automaton]]:
-    """The plant and spec component lists of a synthesis problem, checked as :func:`supcon`
-    checks them (shared by the explicit and the symbolic engine)."""
-    if not isinstance(spec, Automaton) and len(list(spec)) == 0:  # no spec components
-        plants = _components(plant, "plant")
-        union_alphabet(plants)
-        _check_exclusions(exclusions, plants)
-        return plants, []
-    plants, specs = _components(plant, "plant"), _components(spec, "spec")
-    plant_events, _ = union_alphabet(plants)
-    known = set(plant_events)
-    for k, s in enumerate(specs):
-        outside = [e for e in s.events if e not in known]
-        if outside:
-            label = s.name or f"spec component {k}"
-            raise ModelError(f"{label} uses events outside the plant alphabet: {outside}")
-    union_alphabet(plants + specs)  # the same event must have the same controllability
-    _check_exclusions(exclusions, plants)
-    return plants, specs
-
-
-def _check_exclusions(exclusions, plants) -> None:
-    """Each exclusion is ``(k, l, forbidden)``: two distinct plant components and a boolean
-    table of their state pairs (one check for both engines)."""
-    for item in exclusions:
-        try:
-            k, l, forbidden = item
-        except (TypeError, ValueError):
-            raise ModelError(f"exclusion {item!r} is not a (k, l, forbidden) triple") from None
-        if not (0 <= k < len(plants) and 0 <= l < len(plants)) or k == l:
-            raise ModelError(f"exclusion ({k}, {l}): two distinct plant components "
-                             f"(0..{len(plants) - 1})")
-        shape = np.shape(forbidden)
-        expected = (plants[k].n_states, plants[l].n_states)
-        if shape != expected:
-            raise ModelError(f"exclusion ({k}, {l}): forbidden has shape {shape}, expected "
-                             f"{expected} (the states of plants {k} and {l})")
 
 
 def controllable_nonblocking_states(automaton: Automaton, bad: np.ndarray) -> np.ndarray:
@@ -99,10 +47,10 @@ def controllable_nonblocking_states(automaton: Automaton, bad: np.ndarray) -> np
 
 
 def supcon(
-    plant: Automaton | Sequence[Automaton],
-    spec: Automaton | Sequence[Automaton],
+    plant: Automaton | Sequence[Automaton] | SynthesisProblem,
+    spec: Automaton | Sequence[Automaton] = (),
     max_states: int | None = None,
-    exclusions: Sequence[tuple[int, int, np.ndarray]] = (),
+    exclusions: Sequence[Exclusion] = (),
 ) -> Automaton:
     """The supremal controllable sublanguage of Lm(plant) ∩ Lm(spec), as a trim automaton.
 
@@ -115,6 +63,8 @@ def supcon(
     Parameters
     ----------
     plant, spec : Automaton or list of Automaton
+        Or ``plant`` a :class:`~supervisor.problem.SynthesisProblem` (then nothing else
+        but ``max_states``): the arguments are made one (and checked) first.
     max_states : int, optional
         Raise :class:`StateLimitError` once the composition reaches more states.
     exclusions : sequence of (k, l, forbidden)
@@ -134,8 +84,9 @@ def supcon(
     Raises
     ------
     ModelError
-        If a spec event is not in the plant alphabet, or components disagree on an event's
-        controllability.
+        If a spec event is not in the plant alphabet, components disagree on an event's
+        controllability, or an exclusion is malformed
+        (:class:`~supervisor.problem.SynthesisProblem`).
 
     Examples
     --------
@@ -146,10 +97,11 @@ def supcon(
     >>> sup.n_states, sup.n_transitions
     (6, 8)
     """
-    plants, specs = synthesis_inputs(plant, spec, exclusions)
+    problem = SynthesisProblem.of(plant, spec, exclusions)
+    plants, specs = list(problem.plants), list(problem.specs)
     composition = compose(plants + specs, [PLANT] * len(plants) + [SPEC] * len(specs),
                           max_states=max_states, expand_bad=False, operation="supcon",
-                          exclusions=exclusions)
+                          exclusions=problem.exclusions)
     automaton = composition.automaton
     if automaton.n_states == 0:
         return automaton
@@ -176,7 +128,8 @@ def is_controllable(plant: Automaton | Sequence[Automaton], supervisor: Automato
     >>> is_controllable(plant, blocks_u)
     False
     """
-    plants, specs = synthesis_inputs(plant, [supervisor])
+    problem = SynthesisProblem.of(plant, [supervisor])
+    plants, specs = list(problem.plants), list(problem.specs)
     composition = compose(plants + specs, [PLANT] * len(plants) + [SPEC],
                           expand_bad=False, max_states=max_states,
                           operation="is_controllable")

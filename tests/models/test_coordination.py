@@ -203,7 +203,7 @@ def test_two_phase_model_forbids_what_the_one_phase_abstraction_lets_collide():
     one_phase = supcon([one0, one1], spec)
     assert one_phase.n_states > 0
     # its schedule, moves expanded into their two phases, collides when replayed
-    from models.coordination import shortest_accepted_string
+    from supervisor.reachability import shortest_accepted_string
     events = []
     for step in shortest_accepted_string(one_phase):
         kind, i = step.rsplit("_", 1)

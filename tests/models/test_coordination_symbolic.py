@@ -4,9 +4,9 @@ import pytest
 from hypothesis import given, settings
 
 from assignment.scenarios import fully_assigned
-from models import coordination, hex_focal_plane
-from models.coordination import conflict_order, coordination_supervisor, replay
-from supervisor import language_equal
+from models import hex_focal_plane
+from models.coordination import coordination_supervisor, replay
+from supervisor import language_equal, modular
 from tests.models.strategies import assigned_planes
 
 pytest.importorskip("dd.cudd")
@@ -53,7 +53,7 @@ def test_no_complete_coordination_is_status_empty_not_zero_states():
 def test_auto_engine_goes_symbolic_past_the_threshold(monkeypatch):
     plane = hex_focal_plane(4)
     _, a = fully_assigned(plane, seed=1)
-    monkeypatch.setattr(coordination, "AUTO_SYMBOLIC_ABOVE", 1000)
+    monkeypatch.setattr(modular, "AUTO_SYMBOLIC_ABOVE", 1000)
     result = coordination_supervisor(plane, a, resolution_deg=15, engine="auto")
     engines = {c.engine for c in result.components}
     big = [c for c in result.components if c.plant_states > 1000]
@@ -65,7 +65,7 @@ def test_auto_engine_goes_symbolic_past_the_threshold(monkeypatch):
 def test_auto_without_cudd_falls_back_to_explicit_with_a_warning(monkeypatch):
     plane = hex_focal_plane(3)
     _, a = fully_assigned(plane, seed=0)
-    monkeypatch.setattr(coordination, "cudd_available", lambda: False)
+    monkeypatch.setattr(modular, "cudd_available", lambda: False)
     with pytest.warns(RuntimeWarning, match="pip install dd"):
         result = coordination_supervisor(plane, a, resolution_deg=30, engine="auto")
     assert all(c.engine == "explicit" for c in result.components)
@@ -98,16 +98,6 @@ def test_unknown_engine_is_refused():
     with pytest.raises(ValueError, match="engine"):
         coordination_supervisor(hex_focal_plane(2), fully_assigned(hex_focal_plane(2),
                                                                    seed=0)[1], engine="bdd")
-
-
-def test_conflict_order_is_breadth_first_from_a_least_connected_node():
-    # a path 3 - 1 - 0 - 2 and an isolated 4 (degree 0: first)
-    assert conflict_order([0, 1, 2, 3, 4], [(0, 1), (1, 3), (0, 2)]) == [4, 2, 0, 1, 3]
-    # a hexagon ring 0..5 with a centre 6: neighbours in conflict stay within two layers
-    ring = [(k, (k + 1) % 6) for k in range(6)] + [(k, 6) for k in range(6)]
-    order = conflict_order(range(7), ring)
-    assert order[:4] == [0, 1, 5, 6]
-    assert conflict_order([5], []) == [5]
 
 
 @settings(max_examples=40)

@@ -220,6 +220,8 @@ def test_the_symbolic_engine_stops_at_the_memory_budget(budget):
     ([(0, 5, np.zeros((2, 2), bool))], "two distinct plant components"),
     ([(0, 1, np.zeros((3, 2), bool))], r"forbidden has shape \(3, 2\), expected \(2, 2\)"),
     ([(0, 1)], "is not a \\(k, l, forbidden\\) triple"),
+    ([(0, 1, np.zeros((2, 2), int))], "forbidden must be a boolean table, got dtype int"),
+    ([("0", 1, np.zeros((2, 2), bool))], "component indices must be integers"),
 ])
 def test_both_engines_refuse_the_same_malformed_exclusions(exclusions, message):
     pytest.importorskip("dd.cudd")
@@ -227,7 +229,9 @@ def test_both_engines_refuse_the_same_malformed_exclusions(exclusions, message):
 
     plants = [Automaton.from_transitions([(0, f"s{k}", 1), (1, f"f{k}", 0)], 0, [0], [f"s{k}"])
               for k in range(2)]
-    for engine in (supcon, symbolic_supcon):
+    from supervisor.modular import synthesize
+
+    for engine in (supcon, symbolic_supcon, synthesize):
         with pytest.raises(ModelError, match=message):
             engine(plants, [], exclusions=exclusions)
 

@@ -6,7 +6,7 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from supervisor import Automaton, ModelError, language_equal, supcon, sync, trim
-from supervisor.modular import is_nonconflicting, local_modular_supcon
+from supervisor.modular import is_nonconflicting, local_modular_supcon, synthesize
 from tests.supervisor.peer import faudes, to_faudes
 from tests.supervisor.strategies import automata, generated, home_marked, renamed_copy
 
@@ -58,6 +58,25 @@ def test_nonconflicting_local_supervisors_give_the_monolithic_supervisor(problem
     monolithic = supcon(plants, specs)
     assert language_equal(together, monolithic)
     assert language_equal(generated(trim(together)), generated(monolithic))
+
+
+@settings(max_examples=150, deadline=None)
+@given(asynchronous_problem(), st.sampled_from(["explicit", "symbolic", "auto"]))
+def test_synthesis_part_by_part_is_the_monolithic_supervisor(problem, engine):
+    if engine != "explicit":
+        pytest.importorskip("dd.cudd")
+    plants, specs = problem
+    whole = synthesize(plants, specs, engine=engine)
+    monolithic = supcon(plants, specs)
+    event(f"parts: {len(whole.parts)}, status: {whole.status}")
+    assert (whole.n_states, whole.n_transitions) == (monolithic.n_states,
+                                                     monolithic.n_transitions)
+    assert whole.status == ("ok" if monolithic.n_states else "empty")
+    if whole.status == "ok":
+        assert len(whole.parts) == len(whole.problem.independent_parts())
+        explicit = whole.to_explicit()
+        assert language_equal(explicit, monolithic)
+        assert language_equal(generated(explicit), generated(monolithic))
 
 
 def test_bad_problems_are_named():
