@@ -31,6 +31,13 @@ def _median(runs):
     return statistics.median(r[1] for r in runs), max(r[2] for r in runs)
 
 
+def _automaton_bytes(a) -> int:
+    """The memory an automaton holds: its arrays and its state labels."""
+    arrays = sum(x.nbytes for x in (a.src, a.event, a.dst, a.offsets, a.marked))
+    labels = a.state_labels or ()
+    return arrays + sys.getsizeof(labels) + sum(sys.getsizeof(x) for x in labels)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--machines", type=int, default=13)
@@ -53,12 +60,15 @@ def main(argv=None) -> int:
                 return g.Size(), g.TransRelSize()
             peer = [peak_added(peer_read) for _ in range(args.repeats)]
             assert peer[0][0] == (a.n_states, a.n_transitions)
+    own_mib = _automaton_bytes(back) / 2**20
     write_s, write_mib = _median(writes)
     read_s, read_mib = _median(reads)
     lines = [f"Measured {date.today()} ({platform.machine()}, Python "
              f"{platform.python_version()}): {a.n_states:,} states, {a.n_transitions:,} "
              f"transitions, a {size / 2**20:.0f} MiB file; median of {args.repeats} runs, "
-             f"peak memory added.", "",
+             f"peak memory added. The automaton read holds {own_mib:.0f} MiB (its arrays "
+             f"and state labels); reading takes {read_s / write_s:.2f}× the time of "
+             f"writing.", "",
              "| operation | seconds | peak MiB | libFAUDES seconds | libFAUDES peak MiB | "
              "libFAUDES / fibersct |", "|---|---|---|---|---|---|",
              f"| write_gen | {write_s:.2f} | {write_mib:.0f} | | | |"]

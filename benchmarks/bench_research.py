@@ -30,7 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_core import machines_family, measure  # noqa: E402
-from benchmarks.peer import faudes, to_faudes  # noqa: E402
+from benchmarks.peer import faudes, from_faudes, lift, to_faudes  # noqa: E402
 from benchmarks.tables import family_parser, header, write_table  # noqa: E402
 from supervisor import (  # noqa: E402
     is_nonconflicting,
@@ -41,7 +41,6 @@ from supervisor import (  # noqa: E402
     sync,
 )
 from supervisor.reduction import LOCALIZE_MARKING  # noqa: E402
-from tests.supervisor.peer import from_faudes, lift  # noqa: E402
 from tests.supervisor.strategies import control_equivalent  # noqa: E402
 
 

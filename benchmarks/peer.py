@@ -1,4 +1,5 @@
-"""What the benchmarks share: the libFAUDES peer and the peak-memory measurement.
+"""What the benchmarks share: the libFAUDES peer (the core's bridge, :mod:`supervisor.libfaudes`)
+and the peak-memory measurement.
 
 ``faudes`` is None when the package is absent (the tables then have our columns only).
 Peak memory is the resident peak a call adds (Linux ``VmHWM`` reset through
@@ -14,6 +15,8 @@ import gc
 import time
 from pathlib import Path
 from typing import Any
+
+from supervisor.libfaudes import from_faudes, lift, to_faudes
 
 try:
     import faudes
@@ -55,16 +58,6 @@ def peak_added(function):
     return result, seconds, max(kib("VmHWM") - baseline, 0) / 1024
 
 
-def to_faudes(a):
-    """A fibersct Automaton as a libFAUDES System (states q0, q1, …)."""
-    names = [f"q{k}" for k in range(a.n_states)]
-    delta = [(names[s], a.events[e], names[d]) for s, e, d in zip(
-        a.src.tolist(), a.event.tolist(), a.dst.tolist())]
-    return faudes.System.FromLists(names, list(a.events), list(a.controllable_events), delta,
-                                   [names[a.init]], [names[k] for k in range(a.n_states)
-                                                     if a.marked[k]])
-
-
 def faudes_sync(components):
     """``Parallel`` of libFAUDES systems, left to right."""
     result = components[0]
@@ -77,10 +70,10 @@ def faudes_sync(components):
 
 def faudes_supcon(plant, spec):
     """``SupCon`` with the spec lifted to the plant alphabet (``InvProject``)."""
-    lifted = faudes.System(spec)
-    faudes.InvProject(lifted, plant.Alphabet())
-    for e in plant.ControllableEvents():
-        lifted.SetControllable(plant.EventName(e))
     result = faudes.System()
-    faudes.SupCon(plant, lifted, result)
+    faudes.SupCon(plant, lift(spec, plant), result)
     return result
+
+
+__all__ = ["faudes", "faudes_supcon", "faudes_sync", "from_faudes", "kib", "lift",
+           "peak_added", "to_faudes"]

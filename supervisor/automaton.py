@@ -85,7 +85,7 @@ class Automaton:
             raise ModelError("a transition refers to a state outside 0..n_states-1")
         if check and event.size and (event.min() < 0 or event.max() >= len(events)):
             raise ModelError("a transition refers to an event outside the alphabet")
-        if not presorted and src.size:
+        if not presorted and src.size and not _sorted_by_source(src, event):
             order = np.argsort(src.astype(np.int64) * max(len(events), 1) + event, kind="stable")
             src, event, dst = src[order], event[order], dst[order]
         if check and src.size > 1:
@@ -542,6 +542,24 @@ class Automaton:
         name = f"{self._name!r}, " if self._name else ""
         return (f"Automaton({name}n_states={self._n_states}, n_transitions={self.n_transitions}, "
                 f"events={len(self._events)}, controllable={int(self._controllable.sum())})")
+
+
+_SORT_CHECK_SLICE = 1 << 22
+"""Transitions checked at once for order (bounds the temporaries of the check)."""
+
+
+def _sorted_by_source(src: np.ndarray, event: np.ndarray) -> bool:
+    """Whether the transitions are already in (source, event) order, as files and
+    compositions usually give them: then the constructor's sort is skipped."""
+    for start in range(0, src.size - 1, _SORT_CHECK_SLICE):
+        stop = min(start + _SORT_CHECK_SLICE + 1, src.size)
+        step = np.diff(src[start:stop])
+        if (step < 0).any():
+            return False
+        tied = np.flatnonzero(step == 0) + start
+        if (event[tied + 1] < event[tied]).any():
+            return False
+    return True
 
 
 def _event_flags(flags, n_events: int, default: bool, name: str) -> np.ndarray:

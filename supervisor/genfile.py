@@ -11,8 +11,9 @@ pairs, or ``<Consecutive> first last </Consecutive>`` index ranges. ``%`` starts
 from __future__ import annotations
 
 import io
+import os
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -148,6 +149,16 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
     ``<MarkedStates>`` of indices only by numpy. Anything else, and every error, goes
     through the full token-by-token parser, which names the line at fault.
     """
+    try:
+        return _parse_fast(text, path)
+    except _SlowPath:
+        return _parse(text, path, {}, [])
+
+
+def _parse_fast(text: str, path: str, relation_chunks=None) -> Automaton:
+    """The plain sections read apart (:func:`parse_gen`); _SlowPath when the full parser
+    must read the file. ``relation_chunks``: a function giving the ``<TransRel>`` body a
+    slice at a time, when ``text`` holds only its line ends (:func:`read_gen`)."""
     plain: dict[str, Any] = {}
     skip = []   # the spans read here, which the tokens skip
     for section in ("TransRel", "States", "MarkedStates"):
@@ -159,26 +170,30 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
         if section == "TransRel":
             if any(text.find(c, start, end) >= 0 for c in _NOT_PLAIN):
                 continue
-            plain[section] = (start, end)
+            plain[section] = (relation_chunks if relation_chunks is not None
+                              else lambda start=start, end=end: _text_chunks(text, start, end))
         elif _DIGITS.fullmatch(text, start, end):
             plain[section] = np.array(text[start:end].split(), dtype=np.int64)
         else:
             continue
         skip.append((start, end))
-    if plain:
-        try:
-            return _parse(text, path, plain, sorted(skip))
-        except (_SlowPath, ModelError):
-            pass
-    return _parse(text, path, {}, [])
+    if relation_chunks is not None and "TransRel" not in plain:
+        raise _SlowPath
+    if not plain:
+        raise _SlowPath
+    try:
+        return _parse(text, path, plain, sorted(skip))
+    except ModelError:
+        raise _SlowPath from None
 
 
 def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Automaton:
     """The full parser; ``plain`` holds the sections :func:`parse_gen` read already (their
     bodies, the ``skip`` spans, are left out of the tokens): the span of ``TransRel`` in
-    ``text``, the indices of ``States`` and ``MarkedStates``. :class:`_SlowPath` when they
+    ``text`` as a function giving it a slice at a time, the indices of ``States`` and
+    ``MarkedStates``. :class:`_SlowPath` when they
     do not fit the rest."""
-    relation: tuple[int, int] | None = plain.get("TransRel")
+    relation = plain.get("TransRel")
     reader = _Reader(_tokens(text, path, skip), path)
     first = reader.peek()
     if first is None:
@@ -278,7 +293,7 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
     position = {index: k for k, index in enumerate(order)}
     body = reader.section("TransRel")
     if relation is not None:
-        transitions = _split_transitions(text, *relation, by_name, position, event_index)
+        transitions = _split_transitions(relation(), by_name, position, event_index)
     elif len(body) % 3:
         raise reader.error("<TransRel> must hold (state event state) triples", body[-1])
     triples = []
@@ -376,6 +391,12 @@ def read_gen(path: str | PathLike) -> Automaton:
     ('start',)
     """
     path = Path(path)
+    with open(path, "rb") as file:
+        if os.fstat(file.fileno()).st_size > _STREAM_FROM_BYTES:
+            try:
+                return _read_streamed(file, str(path))
+            except _SlowPath:
+                pass
     data = path.read_bytes()
     try:
         text = data.decode("utf-8")
@@ -385,6 +406,77 @@ def read_gen(path: str | PathLike) -> Automaton:
                                            "a .gen file is text") from None
     del data   # the text is all that is needed (a big file: hundreds of MB each)
     return parse_gen(text, str(path))
+
+
+_STREAM_FROM_BYTES = 1 << 24
+"""Files larger than this are read a slice at a time, never whole in memory."""
+
+
+def _scan(file, start: int, needle: bytes) -> int:
+    """The offset of ``needle`` in the file from ``start``, or -1; read a slice at a time."""
+    file.seek(start)
+    at, tail = start, b""       # ``tail``: the last bytes before ``at``, a needle's length
+    while True:
+        block = file.read(_CHUNK_CHARS)
+        if not block:
+            return -1
+        window = tail + block
+        found = window.find(needle)
+        if found >= 0:
+            return at - len(tail) + found
+        tail = window[-(len(needle) - 1):]
+        at += len(block)
+
+
+def _read_streamed(file, path: str) -> Automaton:
+    """A big file read without its whole text in memory: everything but the body of a plain
+    ``<TransRel>`` is decoded (the body kept as its line ends, so that line numbers hold),
+    and the body is read, decoded and parsed a slice at a time. _SlowPath when the relation
+    is not plain or a slice is not UTF-8 (the whole file is then read as text)."""
+    start = _scan(file, 0, b"<TransRel>")
+    end = _scan(file, start, b"</TransRel>") if start >= 0 else -1
+    if end < 0:
+        raise _SlowPath
+    start += len(b"<TransRel>")
+    not_plain = [c.encode() for c in _NOT_PLAIN]
+
+    def blocks():
+        file.seek(start)
+        at = start
+        while at < end:
+            block = file.read(min(_CHUNK_CHARS, end - at))
+            at += len(block)
+            yield block
+
+    line_ends = 0
+    for block in blocks():
+        if any(c in block for c in not_plain):    # (a byte search each: fast)
+            raise _SlowPath
+        line_ends += block.count(b"\n")
+
+    def chunks() -> Iterator[str]:
+        carry = b""
+        for block in blocks():
+            block = carry + block
+            cut = block.rfind(b"\n") + 1
+            carry = block[cut:] if cut else block
+            if cut:
+                yield _decoded(block[:cut])
+        if carry:
+            yield _decoded(carry)
+
+    file.seek(0)
+    head = file.read(start)
+    file.seek(end)
+    text = _decoded(head) + "\n" * line_ends + _decoded(file.read())
+    return _parse_fast(text, path, relation_chunks=chunks)
+
+
+def _decoded(data: bytes) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise _SlowPath from None
 
 
 _BARE = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]*")
@@ -406,22 +498,27 @@ _CHUNK_CHARS = 1 << 22
 words never all exist at once."""
 
 
-def _split_transitions(text: str, begin: int, finish: int, by_name: dict, position: dict,
-                       event_index: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(src, event, dst)`` positions from the text of a plain ``<TransRel>``; _SlowPath
-    when a word is not a declared state or event, or the words are not triples (the full
-    parser then says where)."""
-    lookup: dict[str, int] = {}   # every state word, built for the first chunk that needs it
-    position_of = np.full(max(position, default=0) + 1, -1, dtype=np.int64)
-    position_of[list(position)] = list(position.values())
-    columns: list[list[np.ndarray]] = [[], [], []]
+def _text_chunks(text: str, begin: int, finish: int) -> Iterator[str]:
+    """``text[begin:finish]`` about ``_CHUNK_CHARS`` at a time, cut at line ends."""
     start = begin
-    carry: list[str] = []
     while start < finish:
         end = text.find("\n", min(start + _CHUNK_CHARS, finish), finish)
         end = finish if end < 0 else end + 1
-        chunk = text[start:end]
+        yield text[start:end]
         start = end
+
+
+def _split_transitions(chunks: Iterable[str], by_name: dict, position: dict,
+                       event_index: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(src, event, dst)`` positions (int32) from the text of a plain ``<TransRel>``, a
+    slice at a time; _SlowPath when a word is not a declared state or event, or the words
+    are not triples (the full parser then says where)."""
+    lookup: dict[str, int] = {}   # every state word, built for the first chunk that needs it
+    position_of = np.full(max(position, default=0) + 1, -1, dtype=np.int32)
+    position_of[list(position)] = list(position.values())
+    columns: list[list[np.ndarray]] = [[], [], []]
+    carry: list[str] = []
+    for chunk in chunks:
         indexed = None if carry else _indexed_lines(chunk, position_of, event_index)
         if indexed is not None:
             for bucket, values in zip(columns, indexed):
@@ -437,12 +534,12 @@ def _split_transitions(text: str, begin: int, finish: int, by_name: dict, positi
         try:
             for column, table, at in ((0, lookup, 0), (1, event_index, 1), (2, lookup, 2)):
                 columns[column].append(
-                    np.fromiter(map(table.__getitem__, words[at::3]), np.int64, n))
+                    np.fromiter(map(table.__getitem__, words[at::3]), np.int32, n))
         except KeyError:
             raise _SlowPath from None
     if carry:
         raise _SlowPath
-    src, event, dst = (np.concatenate(c) if c else np.zeros(0, np.int64) for c in columns)
+    src, event, dst = (np.concatenate(c) if c else np.zeros(0, np.int32) for c in columns)
     return src, event, dst
 
 
@@ -466,7 +563,7 @@ def _indexed_lines(chunk: str, position_of: np.ndarray, event_index: dict):
     where = position_of[indices]
     if (where < 0).any():
         raise _SlowPath
-    return where[:, 0], table[:, 1], where[:, 1]
+    return where[:, 0].copy(), table[:, 1].astype(np.int32), where[:, 1].copy()
 
 
 def _state_names(automaton: Automaton) -> list[str]:

@@ -7,6 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from supervisor import (
     Automaton,
     FormatError,
+    genfile,
     language_equal,
     minimize,
     read_gen,
@@ -18,6 +19,16 @@ from tests.supervisor.peer import faudes, from_faudes, to_faudes
 from tests.supervisor.strategies import automata
 from tests.supervisor.wonham import small_factory
 
+
+@pytest.fixture(params=["text", "streamed"])
+def reading(request, monkeypatch):
+    """Run a test with small files read as text (the default) and a slice at a time (the
+    way of files past ``_STREAM_FROM_BYTES``; slices of a few characters)."""
+    if request.param == "streamed":
+        monkeypatch.setattr(genfile, "_STREAM_FROM_BYTES", 0)
+        monkeypatch.setattr(genfile, "_CHUNK_CHARS", 7)
+    return request.param
+
 EXAMPLES = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow,
                                            HealthCheck.function_scoped_fixture])
@@ -25,7 +36,7 @@ EXAMPLES = settings(max_examples=60, deadline=None,
 
 @EXAMPLES
 @given(automata(max_states=6))
-def test_files_written_by_faudes_read_with_the_same_counts_and_language(tmp_path, a):
+def test_files_written_by_faudes_read_with_the_same_counts_and_language(tmp_path, reading, a):
     path = tmp_path / "peer.gen"
     to_faudes(a).Write(str(path))
     ours = read_gen(path)
@@ -112,7 +123,7 @@ def test_index_only_file_with_consecutive_range():
     (CLASSIC.replace("a +C+ b", "a +C+ b <Extra>"), 5, "unexpected <Extra>"),
     (CLASSIC.replace("p a q", "p a"), 12, "triples"),
 ])
-def test_malformed_files_name_the_file_and_line(tmp_path, broken, line, message):
+def test_malformed_files_name_the_file_and_line(tmp_path, broken, line, message, reading):
     path = tmp_path / "broken.gen"
     path.write_text(broken)
     with pytest.raises(FormatError, match=message) as caught:
@@ -123,7 +134,7 @@ def test_malformed_files_name_the_file_and_line(tmp_path, broken, line, message)
 
 # -- names libFAUDES writes and reads (issue: interchange bugs) ------------------------------
 
-def test_consecutive_ranges_in_initial_and_marked_states_written_by_faudes(tmp_path):
+def test_consecutive_ranges_in_initial_and_marked_states_written_by_faudes(tmp_path, reading):
     g = faudes.Generator()
     for k in range(1, 301):
         g.InsState(k)
@@ -140,7 +151,7 @@ def test_consecutive_ranges_in_initial_and_marked_states_written_by_faudes(tmp_p
     assert (a.n_states, int(a.marked.sum()), a.init) == (300, 278, 0)
 
 
-def test_integer_and_punctuated_names_round_trip_through_faudes(tmp_path):
+def test_integer_and_punctuated_names_round_trip_through_faudes(tmp_path, reading):
     a = Automaton.from_transitions([("A", "1", "1|2"), ("1|2", "b", "x+y"), ("x+y", "2", "7")],
                                    "A", ["A", "7"], controllable=["1"])
     path = tmp_path / "names.gen"
@@ -190,7 +201,7 @@ def test_the_fast_reading_of_transitions_equals_the_full_parser(a):
     (("1 a 2", "1 ab 2"), "undeclared event 'ab'"),
     (("1 a 2", "1 b 2"), "undeclared event 'b'"),
 ])
-def test_the_numeric_reading_leaves_errors_to_the_full_parser(tmp_path, edit, message):
+def test_the_numeric_reading_leaves_errors_to_the_full_parser(tmp_path, edit, message, reading):
     a = Automaton(3, ["a", "ba"], np.array([True, False]), np.array([0, 1]), np.array([0, 1]),
                   np.array([1, 2]), np.array([True, False, False]), 0)
     path = tmp_path / "numbers.gen"
@@ -200,3 +211,45 @@ def test_the_numeric_reading_leaves_errors_to_the_full_parser(tmp_path, edit, me
     path.write_text(text.replace(edit[0], edit[1], 1))
     with pytest.raises(FormatError, match=message):
         read_gen(path)
+
+
+@settings(max_examples=60, deadline=None)
+@given(automata())
+def test_a_streamed_file_reads_as_its_text(a):
+    import tempfile
+
+    from supervisor.genfile import format_gen
+
+    unlabelled = Automaton(a.n_states, a.events, a.controllable, a.src, a.event, a.dst,
+                           a.marked, a.init)
+    with tempfile.TemporaryDirectory() as folder, pytest.MonkeyPatch.context() as patch:
+        patch.setattr(genfile, "_STREAM_FROM_BYTES", 0)
+        patch.setattr(genfile, "_CHUNK_CHARS", 11)
+
+        def whole_text(*_):
+            raise AssertionError("read as a whole text, not a slice at a time")
+
+        patch.setattr(genfile, "parse_gen", whole_text)
+        for b in (a, unlabelled):
+            path = f"{folder}/a.gen"
+            write_gen(b, path)
+            text = genfile._parse(format_gen(b), "<string>", {}, [])
+            streamed = read_gen(path)
+            for attribute in ("src", "event", "dst", "marked", "controllable"):
+                assert np.array_equal(getattr(streamed, attribute), getattr(text, attribute))
+            assert (streamed.init, streamed.events, streamed.state_labels) == \
+                (text.init, text.events, text.state_labels)
+
+
+def test_a_byte_that_is_not_utf8_inside_the_relation_is_named_by_line(tmp_path, reading):
+    a = Automaton(3, ["a", "b"], np.array([True, False]), np.array([0, 1]), np.array([0, 1]),
+                  np.array([1, 2]), np.array([True, False, False]), 0)
+    path = tmp_path / "latin.gen"
+    write_gen(a, path)
+    data = path.read_bytes()
+    at = data.index(b"2 b 3")
+    path.write_bytes(data[:at + 2] + b"\xe9" + data[at + 3:])
+    line = data[:at].count(b"\n") + 1
+    with pytest.raises(FormatError, match="not UTF-8") as caught:
+        read_gen(path)
+    assert caught.value.line == line
