@@ -6,6 +6,7 @@ one-slot buffers; ``--machines``, default 10):
 - ``S``: the supervisor ``supcon(machines, buffers)`` (786,432 states at N = 10);
 - ``P``: the plant, the product of the machines (59,049 states at N = 10), with every
   breakdown ``break<k>`` unobservable where an operation reads observability;
+- for ``sync``, the product of N + 3 machines (1,594,323 states at N = 10);
 - ``S~``: S with every ``finish<k>`` and ``break<k>`` renamed ``end<k>``, a
   nondeterministic transition list for ``determinize``.
 
@@ -90,7 +91,7 @@ def operation(name: str, data: dict, folder: str):
     shuffled = sc.Automaton(s.n_states, s.events, s.controllable, perm[s.src], s.event,
                             perm[s.dst], s.marked[np.argsort(perm)], int(perm[s.init]))
     table = {
-        "sync": lambda: sc.sync(data["machines"] + data["buffers"]),
+        "sync": lambda: sc.sync(machines_family(len(data["machines"]) + 3)[0]),
         "supcon": lambda: sc.supcon(data["machines"], data["buffers"]),
         "accessible": lambda: sc.accessible(s),
         "coaccessible": lambda: sc.coaccessible(s),

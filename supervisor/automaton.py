@@ -556,8 +556,7 @@ def _sorted_by_source(src: np.ndarray, event: np.ndarray) -> bool:
         step = np.diff(src[start:stop])
         if (step < 0).any():
             return False
-        tied = np.flatnonzero(step == 0) + start
-        if (event[tied + 1] < event[tied]).any():
+        if ((step == 0) & (event[start + 1:stop] < event[start:stop - 1])).any():
             return False
     return True
 

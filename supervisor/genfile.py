@@ -158,7 +158,8 @@ def parse_gen(text: str, path: str = "<string>") -> Automaton:
 def _parse_fast(text: str, path: str, relation_chunks=None) -> Automaton:
     """The plain sections read apart (:func:`parse_gen`); _SlowPath when the full parser
     must read the file. ``relation_chunks``: a function giving the ``<TransRel>`` body a
-    slice at a time, when ``text`` holds only its line ends (:func:`read_gen`)."""
+    slice at a time and the body's line count, when ``text`` holds only its line ends
+    (:func:`read_gen`)."""
     plain: dict[str, Any] = {}
     skip = []   # the spans read here, which the tokens skip
     for section in ("TransRel", "States", "MarkedStates"):
@@ -170,8 +171,9 @@ def _parse_fast(text: str, path: str, relation_chunks=None) -> Automaton:
         if section == "TransRel":
             if any(text.find(c, start, end) >= 0 for c in _NOT_PLAIN):
                 continue
-            plain[section] = (relation_chunks if relation_chunks is not None
-                              else lambda start=start, end=end: _text_chunks(text, start, end))
+            plain[section] = (relation_chunks if relation_chunks is not None else
+                              (lambda start=start, end=end: _text_chunks(text, start, end),
+                               None))
         elif _DIGITS.fullmatch(text, start, end):
             plain[section] = np.array(text[start:end].split(), dtype=np.int64)
         else:
@@ -190,8 +192,8 @@ def _parse_fast(text: str, path: str, relation_chunks=None) -> Automaton:
 def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Automaton:
     """The full parser; ``plain`` holds the sections :func:`parse_gen` read already (their
     bodies, the ``skip`` spans, are left out of the tokens): the span of ``TransRel`` in
-    ``text`` as a function giving it a slice at a time, the indices of ``States`` and
-    ``MarkedStates``. :class:`_SlowPath` when they
+    ``text`` as a function giving it a slice at a time and its line count (None: not
+    known), the indices of ``States`` and ``MarkedStates``. :class:`_SlowPath` when they
     do not fit the rest."""
     relation = plain.get("TransRel")
     reader = _Reader(_tokens(text, path, skip), path)
@@ -293,7 +295,8 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
     position = {index: k for k, index in enumerate(order)}
     body = reader.section("TransRel")
     if relation is not None:
-        transitions = _split_transitions(relation(), by_name, position, event_index)
+        chunks, lines = relation
+        transitions = _split_transitions(chunks(), by_name, position, event_index, lines)
     elif len(body) % 3:
         raise reader.error("<TransRel> must hold (state event state) triples", body[-1])
     triples = []
@@ -469,7 +472,7 @@ def _read_streamed(file, path: str) -> Automaton:
     head = file.read(start)
     file.seek(end)
     text = _decoded(head) + "\n" * line_ends + _decoded(file.read())
-    return _parse_fast(text, path, relation_chunks=chunks)
+    return _parse_fast(text, path, relation_chunks=(chunks, line_ends))
 
 
 def _decoded(data: bytes) -> str:
@@ -509,20 +512,20 @@ def _text_chunks(text: str, begin: int, finish: int) -> Iterator[str]:
 
 
 def _split_transitions(chunks: Iterable[str], by_name: dict, position: dict,
-                       event_index: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       event_index: dict, expected: int | None = None
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(src, event, dst)`` positions (int32) from the text of a plain ``<TransRel>``, a
     slice at a time; _SlowPath when a word is not a declared state or event, or the words
     are not triples (the full parser then says where)."""
     lookup: dict[str, int] = {}   # every state word, built for the first chunk that needs it
     position_of = np.full(max(position, default=0) + 1, -1, dtype=np.int32)
     position_of[list(position)] = list(position.values())
-    columns: list[list[np.ndarray]] = [[], [], []]
+    columns = _Columns(expected)
     carry: list[str] = []
     for chunk in chunks:
         indexed = None if carry else _indexed_lines(chunk, position_of, event_index)
         if indexed is not None:
-            for bucket, values in zip(columns, indexed):
-                bucket.append(values)
+            columns.extend(indexed)
             continue
         if not lookup:
             lookup = {str(index): k for index, k in position.items()}
@@ -532,15 +535,36 @@ def _split_transitions(chunks: Iterable[str], by_name: dict, position: dict,
         words, carry = words[:cut], words[cut:]   # a triple may span lines
         n = cut // 3
         try:
-            for column, table, at in ((0, lookup, 0), (1, event_index, 1), (2, lookup, 2)):
-                columns[column].append(
-                    np.fromiter(map(table.__getitem__, words[at::3]), np.int32, n))
+            columns.extend([np.fromiter(map(table.__getitem__, words[at::3]), np.int32, n)
+                            for table, at in ((lookup, 0), (event_index, 1), (lookup, 2))])
         except KeyError:
             raise _SlowPath from None
     if carry:
         raise _SlowPath
-    src, event, dst = (np.concatenate(c) if c else np.zeros(0, np.int32) for c in columns)
-    return src, event, dst
+    return columns.arrays()
+
+
+class _Columns:
+    """Three int32 columns filled slice after slice, allocated once for the ``expected``
+    rows (a file's line count), grown by half when more come."""
+
+    def __init__(self, expected: int | None):
+        self._columns = [np.empty(expected or 1 << 16, np.int32) for _ in range(3)]
+        self._filled = 0
+
+    def extend(self, values) -> None:
+        n, at = len(values[0]), self._filled
+        if at + n > self._columns[0].size:
+            size = max(at + n, self._columns[0].size * 3 // 2)
+            self._columns = [np.concatenate([c[:at], np.empty(size - at, np.int32)])
+                             for c in self._columns]
+        for column, part in zip(self._columns, values):
+            column[at:at + n] = part
+        self._filled += n
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        src, event, dst = (c[:self._filled] for c in self._columns)
+        return src, event, dst
 
 
 def _indexed_lines(chunk: str, position_of: np.ndarray, event_index: dict):

@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from supervisor import Automaton, ModelError, accessible, coaccessible, trim
 
@@ -81,3 +83,23 @@ def test_reachability_restrictions():
     t = trim(a)
     assert (t.n_states, t.n_transitions) == (2, 1)
     assert t.state_labels is None or t.state_labels == ("0", "1")
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 3), st.data())
+def test_transitions_come_out_in_source_event_order_however_they_come_in(n, k, data):
+    from supervisor import automaton
+
+    pairs = data.draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, k - 1)),
+                               unique=True, max_size=n * k))
+    dst = [data.draw(st.integers(0, n - 1)) for _ in pairs]
+    triples = [(s, e, d) for (s, e), d in zip(pairs, dst)]
+    slice_ = data.draw(st.sampled_from([1, 2, 1 << 22]))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(automaton, "_SORT_CHECK_SLICE", slice_)   # the check's slice edges
+        for order in (triples, sorted(triples), sorted(triples, reverse=True)):
+            a = Automaton(n, [f"e{x}" for x in range(k)], [False] * k,
+                          [t[0] for t in order], [t[1] for t in order],
+                          [t[2] for t in order], [True] * n, 0)
+            got = list(zip(a.src.tolist(), a.event.tolist(), a.dst.tolist()))
+            assert got == sorted(triples)
