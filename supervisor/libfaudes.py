@@ -41,8 +41,9 @@ def to_faudes(automaton: Automaton) -> Any:
 
 
 def from_faudes(system: Any) -> Automaton:
-    """Our automaton of a ``faudes.System`` (same alphabet order, controllability and state
-    names); a system without an initial state gives the empty automaton."""
+    """Our automaton of a ``faudes.System`` (its alphabet in the system's order, its
+    controllability and state names); a system without an initial state gives the empty
+    automaton."""
     states, events, controllable, delta, inits, marked = system.ToLists()
     if not inits:
         chosen = set(controllable)
