@@ -26,6 +26,7 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -753,6 +754,20 @@ def _nodes(progress: dict) -> int:
 _NODE_BYTES = 40
 """CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
 
+_CLOSE_UP_TO_BITS = 10
+_CLOSURE_GROWTH = 8
+_CLOSURE_FLOOR = 4096
+"""A group's relation is closed transitively when its components hold at most
+``_CLOSE_UP_TO_BITS`` state bits (a positioner has 8 or fewer), and the closure is given
+up past ``_CLOSURE_GROWTH`` times the relation's nodes (at least ``_CLOSURE_FLOOR``): the
+closure of a group over many bits, such as one monolithic plant, relates most pairs of its
+states and costs more than every search it saves (docs/symbolic.md)."""
+
+
+def _split_pairs(pairs: list[tuple[Any, bool]]) -> tuple[list[Any], list[bool]]:
+    return [p[0] for p in pairs], [p[1] for p in pairs]
+
+
 _CHECK_INTERVAL_S = 0.25
 """Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
 
@@ -865,34 +880,43 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
 
     def transitive(g, relation):
         """The transitive closure of a group's relation (the neighbours it depends on held
-        fixed), by repeated squaring through the middle copy ``z`` of the group's bits."""
+        fixed), by repeated squaring through the middle copy ``z`` of the group's bits, and
+        whether it was closed: a closure that outgrows ``_CLOSURE_GROWTH`` times the
+        relation (a group over many bits, such as one monolithic plant) is given up, and
+        the searches step through the relation itself."""
         if relation == bdd.false:
-            return relation
+            return relation, True
+        if sum(len(enc.x[k]) for k in g.components) > _CLOSE_UP_TO_BITS:
+            return relation, False
         x_to_z = enc.renaming(g.components, "x", "z")
         y_to_z = enc.renaming(g.components, "y", "z")
         middle = [n for k in g.components for n in enc.z[k]]
+        limit = _CLOSURE_GROWTH * max(relation.dag_size, _CLOSURE_FLOOR)
         closed = relation
         while True:
             longer = closed | cudd.and_exists(bdd.let(y_to_z, closed), bdd.let(x_to_z, closed),
                                               middle)
             check("closing a relation")
             if longer == closed:
-                return closed
+                return closed, True
+            if longer.dag_size > limit:
+                return relation, False
             closed = longer
 
-    def saturate(start, step, relations, within=None, closed=False):
+    def saturate(start, step, relations, within=None, closed=None):
         """Everything reached from ``start`` by ``step`` (image or preimage) through the
         groups' relations, inside ``within`` if given: each group is saturated in turn (its
         local fixpoint before the next group), rounds until nothing is added. ``closed``:
-        the relations are closed transitively, so one step per group reaches its local
-        fixpoint. (Stepping from the whole set, not from the states added since the
+        per group, whether its relation is closed transitively, so that one step reaches
+        its local fixpoint. (Stepping from the whole set, not from the states added since the
         group's last turn: the smaller sets make larger BDDs, 30 % slower at 19
         positioners.)"""
         reached = start if within is None else start & within
+        one_step = closed if closed is not None else [False] * len(groups)
         changed = True
         while changed:
             changed = False
-            for g, relation in zip(groups, relations):
+            for g, relation, jumps in zip(groups, relations, one_step):
                 if relation == bdd.false:
                     continue
                 frontier = reached
@@ -905,13 +929,14 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                     reached |= frontier
                     changed = True
                     check("searching the state space")
-                    if closed:
+                    if jumps:
                         break
         return reached
 
     every = [g.relation for g in groups]
     uncontrollable = [g.uncontrollable for g in groups]
-    closed_every = problem.closed = [transitive(g, r) for g, r in zip(groups, every)]
+    closed_every, every_closed = _split_pairs([transitive(g, r) for g, r in zip(groups, every)])
+    problem.closed = closed_every
 
     def forward_closed(states) -> bool:
         return all((_image(bdd, enc, g.components, g.relation, states) & ~states) == bdd.false
@@ -923,19 +948,22 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         jump over intermediate states: their steps, cut back to ``within`` each time (which
         keeps the sets small), find the same states."""
         if closed if closed is not None else forward_closed(within):
-            relations = closed_uncontrollable if uncontrollable_only else closed_every
-            return saturate(target, _preimage, relations, within, closed=True)
+            if uncontrollable_only:
+                return saturate(target, _preimage, closed_uncontrollable, within,
+                                closed=uncontrollable_closed)
+            return saturate(target, _preimage, closed_every, within, closed=every_closed)
         relations = uncontrollable if uncontrollable_only else every
         return saturate(target, _preimage, relations, within)
 
     if init_excluded:
         return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
-    reach = saturate(init, _image, closed_every, closed=True)  # valid, never excluded
+    reach = saturate(init, _image, closed_every, closed=every_closed)  # valid, never excluded
     if goal == "reversible" and (reach & marked) == bdd.false:
         reach = bdd.false
     if goal != "supcon":
         return SymbolicSupervisor(problem, reach, time.perf_counter() - started)
-    closed_uncontrollable = [transitive(g, r) for g, r in zip(groups, uncontrollable)]
+    closed_uncontrollable, uncontrollable_closed = _split_pairs(
+        [transitive(g, r) for g, r in zip(groups, uncontrollable)])
     good = reach
     for condition in bad:
         good &= ~condition

@@ -62,6 +62,34 @@ def test_symbolic_equals_explicit_on_random_automata(case):
 
 
 @settings(max_examples=80, deadline=None)
+@given(plant_and_spec(), st.sampled_from(["never", "given up"]))
+def test_relations_left_unclosed_give_the_same_supervisor(case, how):
+    """The searches step through a group's own relation where its closure is not taken
+    (too many bits) or given up (it grew too big): the same supervisor either way."""
+    from supervisor import symbolic
+
+    plant, spec = case
+    with pytest.MonkeyPatch.context() as patch:
+        if how == "never":
+            patch.setattr(symbolic, "_CLOSE_UP_TO_BITS", 0)
+        else:
+            patch.setattr(symbolic, "_CLOSURE_GROWTH", 0)
+        assert_same(symbolic_supcon(plant, spec), supcon(plant, spec))
+
+
+def test_one_monolithic_plant_and_spec_equal_their_components():
+    """The issue's AGV symptom: a plant given as one automaton of thousands of states (here
+    Wonham's machines, 7 of them, 2,187 states) ran past 300 s while its closure was built."""
+    from benchmarks.bench_core import machines_family
+
+    machines, buffers = machines_family(7)
+    plant, spec = sync(machines), sync(buffers)
+    monolithic = symbolic_supcon(plant, spec)
+    assert monolithic.n_states == symbolic_supcon(machines, buffers).n_states == 12_288
+    assert monolithic.n_transitions == supcon(plant, spec).n_transitions
+
+
+@settings(max_examples=80, deadline=None)
 @given(st.lists(automata(max_states=4, min_events=1), min_size=2, max_size=3),
        automata(max_states=4), st.booleans())
 def test_symbolic_equals_explicit_on_products(plants, spec, reorder):
