@@ -252,12 +252,16 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
         state_name[index] = label
         highest = max(highest, index)
 
+    indexed: _IndexedStates | None = None
     if "States" in plain:
         indices = plain["States"]
         if np.unique(indices).size != indices.size:
             raise _SlowPath   # a duplicate: the full parser names it
         budget.check(indices.size)
-        state_name.update(dict.fromkeys(indices.tolist()))
+        if body:
+            state_name.update(dict.fromkeys(indices.tolist()))
+        else:
+            indexed = _IndexedStates(indices)
         highest = int(indices.max(initial=0))
     i = 0
     while i < len(body):
@@ -284,15 +288,22 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
             raise reader.error(f"unexpected token {token.value!r} in <States>", token)
         i += 1
 
+    known = indexed.__contains__ if indexed is not None else state_name.__contains__
+
     def state_of(token: _Token, where: str) -> int:
-        if token.kind == "int" and int(token.value) in state_name:
+        if token.kind == "int" and known(int(token.value)):
             return int(token.value)
         if token.kind in ("word", "string") and token.value in by_name:
             return by_name[token.value]
         raise reader.error(f"{where} refers to undeclared state {token.value!r}", token)
 
-    order = sorted(state_name)
-    position = {index: k for k, index in enumerate(order)}
+    position: _Positions
+    if indexed is not None:
+        order: Any = indexed.order
+        position = indexed
+    else:
+        order = sorted(state_name)
+        position = _Positions({index: k for k, index in enumerate(order)})
     body = reader.section("TransRel")
     if relation is not None:
         chunks, lines = relation
@@ -323,7 +334,7 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
             token = body[k]
             if token.kind == "begin" and token.value == "Consecutive":
                 low, high = _range(reader, body, k)
-                missing = next((x for x in range(low, high + 1) if x not in state_name), None)
+                missing = next((x for x in range(low, high + 1) if not known(x)), None)
                 if missing is not None:
                     raise reader.error(f"<{name}> range {low}..{high} refers to undeclared "
                                        f"state {missing}", token)
@@ -337,8 +348,8 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
     inits = state_set("InitStates")
     if "MarkedStates" in plain:
         reader.section("MarkedStates")   # its body was read by parse_gen
-        marks = plain["MarkedStates"].tolist()
-        if any(m not in state_name for m in marks):
+        marks = plain["MarkedStates"]
+        if not position.holds_all(marks):
             raise _SlowPath
     else:
         marks = state_set("MarkedStates")
@@ -355,17 +366,88 @@ def _parse(text: str, path: str, plain: dict, skip: list[tuple[int, int]]) -> Au
     if relation is None:
         columns = np.array(triples, dtype=np.int64).reshape(-1, 3)
         transitions = (columns[:, 0], columns[:, 1], columns[:, 2])
-    labels = [str(index) if state_name[index] is None else str(state_name[index])
-              for index in order]
+    labels = ([str(index) for index in indexed.order.tolist()] if indexed is not None else
+              [str(index) if state_name[index] is None else str(state_name[index])
+               for index in order])
     flags: dict[str, Any] = dict(observable=np.array(observable, bool),
                                  forcible=np.array(forcible, bool))
     if not inits:  # no initial state: the empty language
         return Automaton.empty(events, controllable, **flags).renamed(name)
     marked = np.zeros(len(order), dtype=bool)
-    marked[[position[m] for m in marks]] = True
+    marked[position.of_all(marks)] = True
     src, event, dst = transitions
     return Automaton(len(order), events, np.array(controllable, bool), src, event, dst,
                      marked, position[inits[0]], state_labels=labels, name=name, **flags)
+
+
+class _Positions:
+    """Each declared state index's position among the sorted indices (a dictionary)."""
+
+    def __init__(self, of: dict[int, int]):
+        self._of = of
+
+    def __getitem__(self, index: int) -> int:
+        return self._of[index]
+
+    def __contains__(self, index: int) -> bool:
+        return index in self._of
+
+    def holds_all(self, indices: np.ndarray) -> bool:
+        return all(int(i) in self._of for i in indices)
+
+    def of_all(self, indices) -> Any:
+        """The positions of ``indices`` (a list or an array of them)."""
+        return [self._of[int(i)] for i in indices]
+
+    def table(self) -> np.ndarray:
+        """Positions by index (-1: undeclared), as an int32 array."""
+        table = np.full(max(self._of, default=0) + 1, -1, dtype=np.int32)
+        table[list(self._of)] = list(self._of.values())
+        return table
+
+    def words(self) -> dict[str, int]:
+        return {str(index): k for index, k in self._of.items()}
+
+
+class _IndexedStates(_Positions):
+    """The states of an index-only ``<States>`` list as one sorted array: membership and
+    position by binary search (a file of 10^6 states needs no dictionary of them)."""
+
+    def __init__(self, indices: np.ndarray):
+        self.order = np.sort(indices)
+
+    def _find(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        at = np.searchsorted(self.order, indices)
+        inside = at < self.order.size
+        found = np.zeros(np.shape(indices), dtype=bool)
+        found[inside] = self.order[at[inside]] == np.asarray(indices)[inside]
+        return at, found
+
+    def __getitem__(self, index: int) -> int:
+        at, found = self._find(np.array([index]))
+        if not found[0]:
+            raise KeyError(index)
+        return int(at[0])
+
+    def __contains__(self, index: int) -> bool:
+        return bool(self._find(np.array([index]))[1][0])
+
+    def holds_all(self, indices: np.ndarray) -> bool:
+        return bool(self._find(np.asarray(indices, dtype=np.int64))[1].all())
+
+    def of_all(self, indices) -> Any:
+        at, found = self._find(np.asarray(indices, dtype=np.int64))
+        if not found.all():
+            raise KeyError(int(np.asarray(indices)[~found][0]))
+        return at
+
+    def table(self) -> np.ndarray:
+        table = np.full(int(self.order[-1]) + 1 if self.order.size else 1, -1, dtype=np.int32)
+        table[self.order] = np.arange(self.order.size, dtype=np.int32)
+        return table
+
+    def words(self) -> dict[str, int]:
+        return {str(index): k for k, index in enumerate(self.order.tolist())}
 
 
 def read_gen(path: str | PathLike) -> Automaton:
@@ -511,15 +593,14 @@ def _text_chunks(text: str, begin: int, finish: int) -> Iterator[str]:
         start = end
 
 
-def _split_transitions(chunks: Iterable[str], by_name: dict, position: dict,
+def _split_transitions(chunks: Iterable[str], by_name: dict, position: _Positions,
                        event_index: dict, expected: int | None = None
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(src, event, dst)`` positions (int32) from the text of a plain ``<TransRel>``, a
     slice at a time; _SlowPath when a word is not a declared state or event, or the words
     are not triples (the full parser then says where)."""
     lookup: dict[str, int] = {}   # every state word, built for the first chunk that needs it
-    position_of = np.full(max(position, default=0) + 1, -1, dtype=np.int32)
-    position_of[list(position)] = list(position.values())
+    position_of = position.table()
     columns = _Columns(expected)
     carry: list[str] = []
     for chunk in chunks:
@@ -528,7 +609,7 @@ def _split_transitions(chunks: Iterable[str], by_name: dict, position: dict,
             columns.extend(indexed)
             continue
         if not lookup:
-            lookup = {str(index): k for index, k in position.items()}
+            lookup = position.words()
             lookup.update((name, position[index]) for name, index in by_name.items())
         words = carry + chunk.split()
         cut = len(words) - len(words) % 3
