@@ -76,20 +76,25 @@ def test_zone_gradient_matches_finite_differences(a, b, c, d, r, t):
     gap, grad_a, grad_b = clearance_gradient(MOONS, [0, 0], (a, b), other, (c, d))
     if not gap > 0.05:  # the gradient is one-sided at ties and zero in overlaps
         return
-    h = 1e-4
     for k in range(2):
         step = np.zeros(2)
-        step[k] = h
-        up = clearance(MOONS, [0, 0], np.array([a, b]) + step, other, (c, d))
-        down = clearance(MOONS, [0, 0], np.array([a, b]) - step, other, (c, d))
-        numeric = float(up - down) / (2 * h)
-        if abs(float(up) - float(gap) - (float(gap) - float(down))) < 1e-7:  # smooth here
-            assert grad_a[k] == pytest.approx(numeric, abs=1e-4)
-        up = clearance(MOONS, [0, 0], (a, b), other, np.array([c, d]) + step)
-        down = clearance(MOONS, [0, 0], (a, b), other, np.array([c, d]) - step)
-        numeric = float(up - down) / (2 * h)
-        if abs(float(up) - float(gap) - (float(gap) - float(down))) < 1e-7:
-            assert grad_b[k] == pytest.approx(numeric, abs=1e-4)
+        step[k] = 1.0
+        for grad, moved in ((grad_a[k], lambda x: clearance(MOONS, [0, 0], np.array([a, b])
+                                                             + x * step, other, (c, d))),
+                            (grad_b[k], lambda x: clearance(MOONS, [0, 0], (a, b), other,
+                                                             np.array([c, d]) + x * step))):
+            assert _matches_a_slope(grad, moved, float(gap))
+
+
+def _matches_a_slope(grad: float, f, at: float) -> bool:
+    """Whether ``grad`` is the central difference of ``f`` at 0 (a smooth point) or one of
+    its one-sided differences (a tie of two closest pairs, where the gradient follows one
+    of them: the clearance is their minimum, so its slope to one side is one of theirs)."""
+    h, h_side = 1e-4, 1e-6
+    central = float(f(h) - f(-h)) / (2 * h)
+    forward = (float(f(h_side)) - at) / h_side
+    backward = (at - float(f(-h_side))) / h_side
+    return min(abs(grad - slope) for slope in (central, forward, backward)) < 1e-4
 
 
 @settings(max_examples=200, deadline=None)
