@@ -111,13 +111,26 @@ def _violation(automaton: Automaton, high: set[str]) -> Witness | None:
 
 
 def _stepper(moves, closure):
-    """``step(states)``: for each event, the silent closure of the successors."""
+    """``step(states)``: for each event, the silent closure of the successors. Each subset
+    is stepped once and kept as one shared object (the searches meet the same subsets
+    again and again: recomputed, each visit held a fresh copy of its members)."""
+    shared: dict[frozenset[int], frozenset[int]] = {}
+    stepped: dict[frozenset[int], dict[int, frozenset[int]]] = {}
+
     def step(states: frozenset[int]) -> dict[int, frozenset[int]]:
+        known = stepped.get(states)
+        if known is not None:
+            return known
         out: dict[int, set[int]] = {}
         for s in states:
             for e, d in moves.get(s, ()):
                 out.setdefault(e, set()).add(d)
-        return {e: closure(d) for e, d in out.items()}
+        result = {}
+        for e, d in out.items():
+            target = closure(d)
+            result[e] = shared.setdefault(target, target)
+        stepped[states] = result
+        return result
     return step
 
 
@@ -175,19 +188,28 @@ def _unwound(parent, node) -> tuple[int, ...]:
 def _incomplete(start, looks_alike, step, marked, completes, seen):
     """The high-level string (event indices) from ``(start, looks_alike)`` to a pair where
     the look-alikes hold a marked state and the states reached do not; ``None`` if there is
-    none among the pairs not yet ``seen``."""
-    queue = [(start, looks_alike, ())]
-    while queue:
-        reached, alike, string = queue.pop()
-        if (reached, alike) in seen:
-            continue
-        seen.add((reached, alike))
+    none among the pairs not yet ``seen``. Depth first; each pair is pushed once and keeps
+    only the pair and event it came from (a string per pending pair made the memory grow
+    with the square of the depth: 11.5 GiB at 786,432 states)."""
+    first = (start, looks_alike)
+    if first in seen:
+        return None
+    seen.add(first)
+    came: dict[tuple, tuple | None] = {first: None}
+    stack = [first]
+    while stack:
+        pair = stack.pop()
+        reached, alike = pair
         if _holds(alike, marked) and not _holds(reached, marked):
-            return string
+            return _unwound(came, pair)
         ours = step(reached)
         for e, target in step(alike).items():
             if target in completes:
-                queue.append((ours.get(e, frozenset()), target, string + (e,)))
+                following = (ours.get(e, frozenset()), target)
+                if following not in seen:
+                    seen.add(following)
+                    came[following] = (pair, e)
+                    stack.append(following)
     return None
 
 
