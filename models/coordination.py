@@ -318,9 +318,8 @@ def _synthesis(assigned: list[int], automata, pair_masks, obstacle_specs, engine
                                tuple((position[i], position[j], mask)
                                      for (i, j), mask in pair_masks.items()))
 
-    def reversible(plants: tuple[int, ...]) -> bool:
-        return _undoable([automata[assigned[k]] for k in plants],
-                         problem.part(plants, ()).exclusions)
+    def reversible(plants: tuple[int, ...], part: SynthesisProblem) -> bool:
+        return _undoable([automata[assigned[k]] for k in plants], part.exclusions)
 
     return synthesize(problem, engine=engine, order=order, max_states=max_states,
                       max_nodes=max_nodes, reversible=reversible)

@@ -519,11 +519,13 @@ def _read_streamed(file, path: str) -> Automaton:
     and the body is read, decoded and parsed a slice at a time. _SlowPath when the relation
     is not plain or a slice is not UTF-8 (the whole file is then read as text)."""
     start = _scan(file, 0, b"<TransRel>")
-    end = _scan(file, start, b"</TransRel>") if start >= 0 else -1
-    if end < 0:
+    if start < 0:
         raise _SlowPath
     start += len(b"<TransRel>")
-    not_plain = [c.encode() for c in _NOT_PLAIN]
+    end, line_ends = _plain_extent(file, start)
+    file.seek(end)
+    if file.read(len(b"</TransRel>")) != b"</TransRel>":
+        raise _SlowPath
 
     def blocks():
         file.seek(start)
@@ -532,12 +534,6 @@ def _read_streamed(file, path: str) -> Automaton:
             block = file.read(min(_CHUNK_CHARS, end - at))
             at += len(block)
             yield block
-
-    line_ends = 0
-    for block in blocks():
-        if any(c in block for c in not_plain):    # (a byte search each: fast)
-            raise _SlowPath
-        line_ends += block.count(b"\n")
 
     def chunks() -> Iterator[str]:
         carry = b""
@@ -555,6 +551,23 @@ def _read_streamed(file, path: str) -> Automaton:
     file.seek(end)
     text = _decoded(head) + "\n" * line_ends + _decoded(file.read())
     return _parse_fast(text, path, relation_chunks=(chunks, line_ends))
+
+
+def _plain_extent(file, start: int) -> tuple[int, int]:
+    """Where the plain text from ``start`` ends (the first byte only the full parser reads:
+    in a plain relation, the ``<`` of ``</TransRel>``), and its line ends; _SlowPath at
+    the end of the file."""
+    not_plain = [c.encode() for c in _NOT_PLAIN]
+    file.seek(start)
+    at, line_ends = start, 0
+    while block := file.read(_CHUNK_CHARS):
+        found = [k for k in (block.find(c) for c in not_plain) if k >= 0]  # byte searches
+        if found:
+            stop = min(found)
+            return at + stop, line_ends + block.count(b"\n", 0, stop)
+        line_ends += block.count(b"\n")
+        at += len(block)
+    raise _SlowPath
 
 
 def _decoded(data: bytes) -> str:
@@ -668,7 +681,7 @@ def _indexed_lines(chunk: str, position_of: np.ndarray, event_index: dict):
     where = position_of[indices]
     if (where < 0).any():
         raise _SlowPath
-    return where[:, 0].copy(), table[:, 1].astype(np.int32), where[:, 1].copy()
+    return where[:, 0], table[:, 1], where[:, 1]   # (the columns copy them, as int32)
 
 
 def _state_names(automaton: Automaton) -> list[str]:

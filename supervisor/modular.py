@@ -271,7 +271,7 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
                exclusions: Sequence[Exclusion] = (), *, engine: str = "explicit",
                order: str | Callable[[SynthesisProblem], Sequence[int]] = "shared",
                max_states: int | None = None, max_nodes: int | None = None,
-               reversible: Callable[[tuple[int, ...]], bool] | None = None
+               reversible: Callable[[tuple[int, ...], SynthesisProblem], bool] | None = None
                ) -> ProductSupervisor:
     """The supervisor of a problem, part by independent part, on the engine of choice.
 
@@ -291,7 +291,8 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
         Each part's limit on the explicit engine (states) and on the symbolic one (BDD
         nodes): past it the part is ``"over_limit"``, never a MemoryError.
     reversible : callable, optional
-        ``reversible(plant indices)``: the caller's promise, for a part without specs, that
+        ``reversible(plant indices, part's problem)``: the caller's promise, for a part
+        without specs, that
         :func:`~supervisor.symbolic.symbolic_supcon`'s ``reversible`` holds (symbolic
         parts only).
 
@@ -363,7 +364,7 @@ def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
                       component_order(local.plants, local.specs, local.exclusions, order))
             sup: Any = symbolic_supcon(local, order=chosen, max_nodes=max_nodes,
                                        reversible=bool(not specs and reversible is not None
-                                                       and reversible(plants)))
+                                                       and reversible(plants, local)))
         else:
             sup = supcon(local, max_states=max_states)
     except StateLimitError as error:

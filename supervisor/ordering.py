@@ -55,10 +55,7 @@ def shared_event_order(components: Sequence[Automaton],
     [2, 4, 1, 3, 0]
     """
     n = len(components)
-    owners: dict[str, list[int]] = {}
-    for k, a in enumerate(components):
-        for e in a.events:
-            owners.setdefault(e, []).append(k)
+    owners = _owners(components)
     pairs = {(i, j) for ks in owners.values() for i in ks for j in ks if i != j}
     pairs |= {(int(k), int(l)) for k, l, _ in exclusions} | {(int(l), int(k))
                                                             for k, l, _ in exclusions}
@@ -127,10 +124,7 @@ def plant_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),
     ([0, 1, 3, 2], [0, 1, 2, 3])
     """
     n = len(plants)
-    owners: dict[str, list[int]] = {}
-    for k, a in enumerate(plants):
-        for e in a.events:
-            owners.setdefault(e, []).append(k)
+    owners = _owners(plants)
     edges = [(int(k), int(l)) for k, l, _ in exclusions]
     edges += [(ks[0], k) for ks in owners.values() for k in ks[1:] if k != ks[0]]
     if method == "rcm":
@@ -153,6 +147,15 @@ def plant_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),
     for x, k in enumerate(plants_first):
         order += [k] + after.get(x, [])
     return order
+
+
+def _owners(components: Sequence[Automaton]) -> dict[str, list[int]]:
+    """Each event's components, in order."""
+    owners: dict[str, list[int]] = {}
+    for k, a in enumerate(components):
+        for e in a.events:
+            owners.setdefault(e, []).append(k)
+    return owners
 
 
 def component_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),

@@ -13,6 +13,7 @@ event string, a shortest accepted string, and the explicit automaton.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
@@ -118,10 +119,7 @@ class SynthesisProblem:
     @property
     def plant_states(self) -> int:
         """States of the plant product before anything is removed (an exact integer)."""
-        count = 1
-        for a in self.plants:
-            count *= a.n_states
-        return count
+        return math.prod(a.n_states for a in self.plants)
 
     def part(self, plants: Sequence[int], specs: Sequence[int]) -> SynthesisProblem:
         """The problem over some plant and spec components (indices into ``plants`` and
