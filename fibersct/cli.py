@@ -429,7 +429,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "target (the paper's scheme); reverse: plan from the targets to "
                              "home and play it backwards; lattice: the lattice planner, also "
                              "backwards (nine joint moves per step, certified in continuous "
-                             "time; --approach does not apply) (default "
+                             "time, retimed within the spec's acceleration limits; --approach "
+                             "does not apply) (default "
                              f"{hybrid_defaults.direction})")
     _add_planner_options(hybrid)
 

@@ -36,8 +36,9 @@ __all__ = [
     "PositionerSpec", "PAPER", "MOONS", "SDSS_V", "forward_kinematics", "inverse_kinematics",
     "reachable", "arm_segments", "arm_polygons", "segment_distance", "closest_points",
     "clearance", "clearance_gradient", "segments_clearance", "collides", "home_pose",
-    "joint_speeds_deg_s", "move_seconds", "segments_clear", "to_instrument", "from_instrument",
-    "capsule_hull", "DEFAULT_TOLERANCE_MM", "PRESETS", "preset",
+    "joint_accelerations_deg_s2", "joint_speeds_deg_s", "move_seconds",
+    "rest_to_rest_seconds", "segments_clear", "to_instrument", "from_instrument",
+    "capsule_hull", "DEFAULT_TOLERANCE_MM", "PRESETS", "PRESET_RAMP_S", "preset",
 ]
 
 DEFAULT_TOLERANCE_MM = 0.1
@@ -62,6 +63,10 @@ class PositionerSpec:
         Joint ranges in degrees.
     alpha_rpm, beta_rpm : float
         Maximum joint speeds in revolutions per minute.
+    alpha_accel_deg_s2, beta_accel_deg_s2 : float, optional
+        Maximum joint accelerations in degrees per second squared; ``None`` for a joint
+        whose speed may change at once (the lattice planner's plans respect them, see
+        :mod:`models.acceleration`).
     dt_s : float
         Time step of control command generation, seconds.
     safety_mm : float
@@ -102,6 +107,8 @@ class PositionerSpec:
     home_deg: tuple[float, float] | None = None
     tolerance_mm: float = DEFAULT_TOLERANCE_MM
     envelope: AvoidanceZones | None = None
+    alpha_accel_deg_s2: float | None = None
+    beta_accel_deg_s2: float | None = None
 
     def __post_init__(self):
         for field in ("l1_mm", "l2_mm", "alpha_rpm", "beta_rpm", "dt_s", "tolerance_mm"):
@@ -112,6 +119,11 @@ class PositionerSpec:
             if not getattr(self, field) >= 0:
                 raise ValueError(f"PositionerSpec.{field} must be non-negative, got "
                                  f"{getattr(self, field)!r}")
+        for field in ("alpha_accel_deg_s2", "beta_accel_deg_s2"):
+            value = getattr(self, field)
+            if value is not None and not value > 0:
+                raise ValueError(f"PositionerSpec.{field} must be positive or None, got "
+                                 f"{value!r}")
         if not np.isfinite(self.beta_datum_deg):
             raise ValueError("PositionerSpec.beta_datum_deg must be finite")
         if self.home_deg is not None:
@@ -159,17 +171,30 @@ class PositionerSpec:
         return (0, 1) if self.alpha_arm_collides else (1,)
 
 
+PRESET_RAMP_S = 0.1
+"""Seconds a preset's joint takes from rest to its top speed, which sets the presets'
+accelerations (1800°/s² at 30 rpm). No instrument we model publishes its acceleration: this
+is our assumption, a stepper or brushless drive's usual ramp (docs/geometry.md)."""
+
+
+def _ramp(rpm: float) -> float:
+    """The acceleration (°/s²) that reaches ``rpm`` in :data:`PRESET_RAMP_S`."""
+    return rpm * 360.0 / 60.0 / PRESET_RAMP_S
+
+
 PAPER = PositionerSpec(l1_mm=8.0, l2_mm=17.0, w1_mm=8.0, w2_mm=4.0, ferrule_mm=1.0,
                        alpha_limits_deg=(-180.0, 180.0), beta_limits_deg=(-180.0, 150.0),
                        alpha_rpm=30.0, beta_rpm=20.0, dt_s=0.01, safety_mm=0.5, pitch_mm=25.0,
-                       name="PAPER")
+                       name="PAPER", alpha_accel_deg_s2=_ramp(30.0),
+                       beta_accel_deg_s2=_ramp(20.0))
 """The paper's Table 1 (MOONS positioners): arms 8 and 17 mm long, 8 and 4 mm wide."""
 
 MOONS = PositionerSpec(l1_mm=8.0, l2_mm=17.0, w1_mm=4.0, w2_mm=4.0, ferrule_mm=1.0,
                        alpha_limits_deg=(-180.0, 180.0), beta_limits_deg=(0.0, 330.0),
                        alpha_rpm=2.78, beta_rpm=3.75, dt_s=0.05, safety_mm=0.5,
                        pitch_mm=25.2587, alpha_arm_collides=False, name="MOONS",
-                       beta_datum_deg=180.0, tolerance_mm=0.020, envelope=moons_zones(17.0))
+                       beta_datum_deg=180.0, tolerance_mm=0.020, envelope=moons_zones(17.0),
+                       alpha_accel_deg_s2=_ramp(2.78), beta_accel_deg_s2=_ramp(3.75))
 """MOONS as its fibre positioner configuration defines it: beta measured from the folded arm
 (instrument limits −180° to +150°, kinematic 0° to 330°), both arms 4 mm wide, 2.78 / 3.75 rpm,
 a 20 µm positioning tolerance, and the beta arm's avoidance zones (:func:`moons_zones`) in
@@ -179,7 +204,8 @@ docs/geometry.md."""
 SDSS_V = PositionerSpec(l1_mm=7.4, l2_mm=15.0, w1_mm=0.0, w2_mm=0.0, ferrule_mm=0.12,
                         alpha_limits_deg=(0.0, 360.0), beta_limits_deg=(0.0, 180.0),
                         alpha_rpm=30.0, beta_rpm=30.0, dt_s=0.01, safety_mm=2.0,
-                        pitch_mm=22.4, alpha_arm_collides=False, name="SDSS_V")
+                        pitch_mm=22.4, alpha_arm_collides=False, name="SDSS_V",
+                        alpha_accel_deg_s2=_ramp(30.0), beta_accel_deg_s2=_ramp(30.0))
 """SDSS-V robots, kaiju-style: the beta arm is a segment with a 2 mm collision buffer (a
 capsule of radius 2 mm), the alpha arm lies below the beta arms and never collides. Lengths,
 pitch and buffer are the published ones; joint ranges (alpha 0–360°, beta 0–180°), speeds and
@@ -215,6 +241,36 @@ def move_seconds(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
     """
     delta = np.abs(np.asarray(end_deg, dtype=float) - np.asarray(start_deg, dtype=float))
     return (delta / joint_speeds_deg_s(spec)).max(axis=-1)
+
+
+def joint_accelerations_deg_s2(spec: PositionerSpec) -> np.ndarray | None:
+    """Maximum joint accelerations ``(alpha, beta)`` in °/s² (``inf`` for a joint without a
+    limit), or ``None`` where neither joint has one."""
+    limits = (spec.alpha_accel_deg_s2, spec.beta_accel_deg_s2)
+    if limits == (None, None):
+        return None
+    return np.array([np.inf if a is None else a for a in limits], dtype=float)
+
+
+def rest_to_rest_seconds(spec: PositionerSpec, start_deg, end_deg) -> np.ndarray:
+    """Seconds of moves ``start → end`` from rest to rest, each joint on its own fastest
+    profile within its speed and acceleration limits (accelerate, cruise, brake; a triangle
+    where the move is too short to reach top speed), the slower joint setting the time:
+    :func:`move_seconds` for a spec without acceleration limits.
+
+    Examples
+    --------
+    >>> float(rest_to_rest_seconds(PAPER, (0.0, -180.0), (90.0, -60.0)))   # + the 0.1 s ramp
+    1.1
+    """
+    accel = joint_accelerations_deg_s2(spec)
+    if accel is None:
+        return move_seconds(spec, start_deg, end_deg)
+    delta = np.abs(np.asarray(end_deg, dtype=float) - np.asarray(start_deg, dtype=float))
+    speed = joint_speeds_deg_s(spec)
+    cruising = delta / speed + speed / accel
+    short = 2.0 * np.sqrt(delta / accel)
+    return np.where(delta >= speed ** 2 / accel, cruising, short).max(axis=-1)
 
 
 def home_pose(spec: PositionerSpec) -> np.ndarray:

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from models.acceleration import limit_acceleration
 from models.focal_plane import FocalPlane
 from models.geometry import (
     arm_segments,
@@ -140,7 +141,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         its target. ``"lattice"``: not the field but the lattice planner
         (:func:`models.lattice.plan_lattice`: every robot steps home from its target,
         choosing among nine joint moves, each step certified in continuous time), played
-        backwards; the field's options do not apply (``approach`` must be left out), and
+        backwards, simplified and retimed within the spec's acceleration limits (as are the
+        stages that place what it leaves home); the field's options do not apply (``approach`` must be left out), and
         a positioner it cannot bring home stays there, reported in ``blocked``.
         ``"reverse"``: plan backwards — the field drives every positioner from
         its target to home, and the run played backwards is the coordination (see
@@ -296,7 +298,7 @@ def _lattice(focal_plane, assignment, rank, t_max, tolerance_mm, record) -> Hybr
     placement = place_given_up(focal_plane, target, reached, assigned & ~reached, rank)
     time_s, frames = _play_placement(focal_plane, placement, (len(trajectory) - 1) * dt,
                                      np.where(reached[:, None], target, home), target, dt,
-                                     tolerance_mm, arrival, record)
+                                     tolerance_mm, arrival, record, acceleration=True)
     if record and frames:
         trajectory = np.concatenate([trajectory, np.array(frames)])
     converged = reached | placement.placed
@@ -327,37 +329,59 @@ def _fibre_errors(focal_plane, final_poses, target, assigned) -> np.ndarray:
 
 
 def _play_placement(focal_plane, placement, start_s, poses, target, dt, tolerance_mm,
-                    time_to_converge, record):
+                    time_to_converge, record, acceleration=False):
     """Play the placement's stages from ``start_s`` with everyone at ``poses``, each stage
     starting on a frame: the frame from which each member's ferrule stays within
     ``tolerance_mm`` of its target goes into ``time_to_converge`` (unless it ends elsewhere:
     a neighbour that made way and went back home), and (``record``) the frames every ``dt``
-    with the others still. Returns the time the stages end and the frames."""
-    spec, centers = focal_plane.spec, focal_plane.centers
+    with the others still. ``acceleration``: each stage's frames retimed within the spec's
+    acceleration limits (:func:`models.acceleration.limit_acceleration`). Returns the time
+    the stages end and the frames."""
     t0, frames = start_s, []
     for members, knots in placement.stages:
-        length = max(float(k[-1, 0]) for k in knots.values())
-        count = max(1, int(np.ceil(length / dt - 1e-9)))
-        times = np.minimum(np.arange(1, count + 1) * dt, length)
-        stage = np.repeat(poses[None], count, axis=0)
+        stage = _stage_frames(poses, members, knots, dt)
+        if acceleration:
+            stage = limit_acceleration(focal_plane, np.concatenate([poses[None], stage]),
+                                       members).trajectory[1:]
         for p in members:
-            k = knots[p]
-            stage[:, p] = np.column_stack([np.interp(times, k[:, 0], k[:, 1]),
-                                           np.interp(times, k[:, 0], k[:, 2])])
-            _, ferrule = forward_kinematics(spec, centers[p], stage[:, p, 0], stage[:, p, 1])
-            _, goal = forward_kinematics(spec, centers[p], target[p, 0], target[p, 1])
-            stage[-1, p] = k[-1, 1:]
-            away = np.flatnonzero(np.hypot(*(ferrule - goal).T) > tolerance_mm)
-            if np.abs(k[-1, 1:] - target[p]).max() > 1e-9 or \
-                    (not away.size and np.isfinite(time_to_converge[p])):
-                continue         # back home after making way, or there all along
-            # from when it stays there: a neighbour that made way had been there before
-            time_to_converge[p] = t0 + ((int(away[-1]) + 1) if away.size else 0) * dt + dt
+            _arrival(focal_plane, p, stage[:, p], knots[p][-1, 1:], target[p], t0, dt,
+                     tolerance_mm, time_to_converge)
         if record:
             frames.extend(stage)
         poses[members] = stage[-1, members]
-        t0 += count * dt
+        t0 += len(stage) * dt
     return t0, frames
+
+
+def _stage_frames(poses, members, knots, dt) -> np.ndarray:
+    """A stage's frames every ``dt`` after its start (its last at its end), the members on
+    their knots and everyone else still at ``poses``."""
+    length = max(float(k[-1, 0]) for k in knots.values())
+    count = max(1, int(np.ceil(length / dt - 1e-9)))
+    times = np.minimum(np.arange(1, count + 1) * dt, length)
+    stage = np.repeat(poses[None], count, axis=0)
+    for p in members:
+        k = knots[p]
+        stage[:, p] = np.column_stack([np.interp(times, k[:, 0], k[:, 1]),
+                                       np.interp(times, k[:, 0], k[:, 2])])
+        stage[-1, p] = k[-1, 1:]
+    return stage
+
+
+def _arrival(focal_plane, p, path, end, target, t0, dt, tolerance_mm, time_to_converge):
+    """Member ``p``'s arrival on its stage's ``path`` (frames from ``t0 + dt``) into
+    ``time_to_converge``: the frame from which its ferrule stays within ``tolerance_mm`` of
+    its target, unless it ends elsewhere (a neighbour that made way and went back home) or
+    had been there all along."""
+    spec, centers = focal_plane.spec, focal_plane.centers
+    _, ferrule = forward_kinematics(spec, centers[p], path[:, 0], path[:, 1])
+    _, goal = forward_kinematics(spec, centers[p], target[0], target[1])
+    away = np.flatnonzero(np.hypot(*(ferrule - goal).T) > tolerance_mm)
+    if np.abs(end - target).max() > 1e-9 or \
+            (not away.size and np.isfinite(time_to_converge[p])):
+        return
+    # from when it stays there: a neighbour that made way had been there before
+    time_to_converge[p] = t0 + ((int(away[-1]) + 1) if away.size else 0) * dt + dt
 
 
 _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan starts exactly there

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from models.acceleration import limit_acceleration
 from models.automata import outside_limits
 from models.focal_plane import FocalPlane
 from models.geometry import (
@@ -41,6 +42,7 @@ from models.geometry import (
     collides,
     joint_speeds_deg_s,
     move_seconds,
+    rest_to_rest_seconds,
     segments_clearance,
 )
 from models.plans import Plan
@@ -90,6 +92,7 @@ class LatticePlan:
     blocked: dict = field(default_factory=dict)   # robot left home -> neighbours in its way
     #                                                (indices, as in HybridResult)
     lower_bound_s: float = 0.0   # the slowest planned robot's solo move
+    slowed_s: float = 0.0        # seconds the acceleration limits' slowed stretches added
 
     def plan(self) -> Plan:
         """The planned robots' timed waypoints (:class:`models.plans.Plan`): a knot where a
@@ -116,7 +119,8 @@ class LatticePlan:
 
 def plan_lattice(plane: FocalPlane, targets_deg, *, active=None, priorities=None,
                  t_max: float = 30.0, seed: int | None = 0,
-                 step_s: float = LATTICE_STEP_S, simplify: bool = False) -> LatticePlan:
+                 step_s: float = LATTICE_STEP_S, simplify: bool = False,
+                 acceleration: bool = True) -> LatticePlan:
     """Plan every robot from its home pose to ``targets_deg`` (``(n, 2)`` kinematic degrees)
     by stepping backwards from the targets (see the module's text).
 
@@ -141,6 +145,11 @@ def plan_lattice(plane: FocalPlane, targets_deg, *, active=None, priorities=None
     simplify : bool
         Replace each path by fewer straight pieces over the same times where they stay
         clear (:func:`models.smoothing.simplify_paths`): fewer knots, the same duration.
+    acceleration : bool
+        Respect the spec's acceleration limits, where it has them
+        (:func:`models.acceleration.limit_acceleration`, after any simplification); the
+        lower bound is then the slowest solo move from rest to rest. ``False`` keeps the
+        speed-limited plan, whose joints change speed at once.
 
     Examples
     --------
@@ -187,9 +196,14 @@ def plan_lattice(plane: FocalPlane, targets_deg, *, active=None, priorities=None
     reached = run.planned & ~run.away
     if simplify:
         trajectory = simplify_paths(plane, trajectory, np.flatnonzero(reached))
-    bound = move_seconds(plane.spec, run.home[reached], targets[reached])
+    slowed_s = 0.0
+    if acceleration:
+        limited = limit_acceleration(plane, trajectory, np.flatnonzero(reached))
+        trajectory, slowed_s = limited.trajectory, limited.slowed_s
+    solo = rest_to_rest_seconds if acceleration else move_seconds
+    bound = solo(plane.spec, run.home[reached], targets[reached])
     return LatticePlan(reached, trajectory, plane.spec.dt_s, run.blocked | given_up,
-                       float(bound.max()) if bound.size else 0.0)
+                       float(bound.max()) if bound.size else 0.0, slowed_s)
 
 
 def _steps_home(run: _Reverse, steps: int) -> np.ndarray:

@@ -19,7 +19,8 @@ from models.focal_plane import FocalPlane
 from models.geometry import clearance
 from models.sweep import clear_throughout
 
-__all__ = ["SIMPLIFY_TOLERANCES_DEG", "simplified_knots", "simplify_paths"]
+__all__ = ["SIMPLIFY_TOLERANCES_DEG", "blocked_steps", "path_clear", "simplified_knots",
+           "simplify_paths"]
 
 SIMPLIFY_TOLERANCES_DEG = (10.0, 5.0, 2.0, 0.5)
 """Joint-space tolerances tried in turn for each robot (the first whose path stays clear).
@@ -66,29 +67,33 @@ def simplify_paths(plane: FocalPlane, trajectory: np.ndarray, robots,
             keep = simplified_knots(out[:, i], tolerance)
             frames = np.arange(len(out))
             path = np.column_stack([np.interp(frames, keep, out[keep, i, k]) for k in (0, 1)])
-            if _clear(plane, out, i, path):
+            if path_clear(plane, out, i, path):
                 out[:, i] = path
                 break
     return out
 
 
-def _clear(plane: FocalPlane, trajectory: np.ndarray, i: int, path: np.ndarray) -> bool:
+def path_clear(plane: FocalPlane, trajectory: np.ndarray, i: int, path: np.ndarray) -> bool:
     """Whether robot ``i`` on ``path`` stays clear of its neighbours on ``trajectory``
     wherever it differs from its own frames there (elsewhere nothing changed)."""
+    return not blocked_steps(plane, trajectory, i, path).size
+
+
+def blocked_steps(plane: FocalPlane, trajectory: np.ndarray, i: int,
+                  path: np.ndarray) -> np.ndarray:
+    """The steps (frame ``f`` to ``f + 1``) in which robot ``i`` on ``path`` is not certified
+    clear of its neighbours on ``trajectory``, in continuous time; only steps where ``path``
+    differs from the robot's own frames are checked (elsewhere nothing changed)."""
     changed = np.abs(path - trajectory[:, i]).max(axis=1) > 0
     steps = np.flatnonzero(changed[:-1] | changed[1:])        # frame f to f + 1
-    if not steps.size:
-        return True
-    spec, d_c = plane.spec, 2 * plane.spec.safety_mm
     j = plane.neighbours_of(i)
     k = j.size
-    if not k:
-        return True
+    if not steps.size or not k:
+        return np.zeros(0, dtype=np.int64)
+    spec, d_c = plane.spec, 2 * plane.spec.safety_mm
     frames = np.union1d(steps, steps + 1)
     ci, cj = plane.centers[i], plane.centers[j]
     gap = clearance(spec, ci, path[frames][:, None], cj[None], trajectory[frames][:, j])
-    if (gap < d_c).any():
-        return False
     at = {f: r for r, f in enumerate(frames.tolist())}
     g0 = gap[[at[f] for f in steps.tolist()]].reshape(-1)
     g1 = gap[[at[f + 1] for f in steps.tolist()]].reshape(-1)
@@ -96,6 +101,9 @@ def _clear(plane: FocalPlane, trajectory: np.ndarray, i: int, path: np.ndarray) 
     end_i = np.repeat(path[steps + 1], k, axis=0)
     start_j = trajectory[steps][:, j].reshape(-1, 2)
     end_j = trajectory[steps + 1][:, j].reshape(-1, 2)
-    return bool(clear_throughout(spec, np.broadcast_to(ci, start_i.shape), start_i, end_i,
-                                 np.tile(cj, (steps.size, 1)), start_j, end_j, d_c,
-                                 ends=(g0, g1)).all())
+    clear = (g0 >= d_c) & (g1 >= d_c)
+    clear[clear] = clear_throughout(
+        spec, np.broadcast_to(ci, start_i.shape)[clear], start_i[clear], end_i[clear],
+        np.tile(cj, (steps.size, 1))[clear], start_j[clear], end_j[clear], d_c,
+        ends=(g0[clear], g1[clear]))
+    return steps[~clear.reshape(steps.size, k).all(axis=1)]

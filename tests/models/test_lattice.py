@@ -158,8 +158,9 @@ def test_simplified_knots_keep_every_frame_within_the_tolerance(steps, tolerance
 def test_simplified_plans_keep_their_times_and_stay_clear_by_polygons(n, seed):
     plane = hex_focal_plane(n, SDSS_V)
     targets = collision_free_poses(plane, np.random.default_rng(seed))
-    plain = plan_lattice(plane, targets, seed=seed)
-    simple = plan_lattice(plane, targets, seed=seed, simplify=True)
+    # the speed-limited plans: retimed for the acceleration limits, both get curved
+    plain = plan_lattice(plane, targets, seed=seed, acceleration=False)
+    simple = plan_lattice(plane, targets, seed=seed, simplify=True, acceleration=False)
     assert simple.trajectory.shape == plain.trajectory.shape
     assert simple.duration_s == plain.duration_s
     assert sum(map(len, simple.plan().knots.values())) <= sum(
