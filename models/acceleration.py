@@ -19,9 +19,13 @@ every ``dt_s`` that respect ``alpha_accel_deg_s2`` and ``beta_accel_deg_s2``:
   still holds. Slower, a speed change spreads over more frames, so the averaging window
   deviates less there; every path is averaged again on the slowed plan (the speeds now
   change where the slowed stretches begin and end, too). Where a stretch is already as slow
-  as it gets, the whole plan is slowed instead (the window then narrows for the whole path).
-  At ``2 v / (a dt)`` times slower everywhere no joint changes speed by more than ``a dt``
-  per frame and the planned paths themselves are kept, so the retiming always ends.
+  as it gets (``2 v / (a dt)`` times: there the planned path itself holds the limits), the
+  robot keeps its planned path inside it, blended into its averaged path over half a window
+  at its edges, if that holds the limits and stays clear (final poses a hair's breadth apart
+  leave no room for any averaging of the approach); failing that, the whole plan is slowed
+  (the window then narrows for the whole path). At that slowness everywhere no joint
+  changes speed by more than ``a dt`` per frame and the planned paths themselves are kept,
+  so the retiming always ends.
 
 The plan first gets half the widest window of still frames before and after (a robot that
 starts at full speed must start earlier to accelerate), and loses the still frames it does
@@ -35,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+from scipy.ndimage import distance_transform_edt
 
 from models.focal_plane import FocalPlane
 from models.geometry import joint_accelerations_deg_s2, joint_speeds_deg_s
@@ -98,7 +103,8 @@ def limit_acceleration(plane: FocalPlane, trajectory: np.ndarray,
     if accel is None or not robots:
         return AccelerationLimited(np.array(trajectory, dtype=float), 0.0, ())
     per_frame = accel * spec.dt_s ** 2                   # the limit on second differences
-    ratio = float(np.max(2 * joint_speeds_deg_s(spec) * spec.dt_s / per_frame))
+    step = joint_speeds_deg_s(spec) * spec.dt_s           # the limit on first differences
+    ratio = float(np.max(2 * step / per_frame))
     slowest = max(1, math.ceil(ratio - 1e-9))    # this much slower, no frame needs averaging
     pad = _odd(ratio) // 2
     padded = np.concatenate([np.repeat(trajectory[:1], pad, axis=0), trajectory,
@@ -109,6 +115,8 @@ def limit_acceleration(plane: FocalPlane, trajectory: np.ndarray,
         planned, origin = _dilated(padded, factors)
         out = planned.copy()
         stuck = _average_clear(plane, out, robots, per_frame)
+        stuck = _keep_where_slowest(plane, out, planned, stuck, factors[origin] >= slowest,
+                                    per_frame, step, pad)
         if not stuck:
             break
         slowed |= set(stuck)
@@ -118,6 +126,39 @@ def limit_acceleration(plane: FocalPlane, trajectory: np.ndarray,
     return AccelerationLimited(_trimmed(out),
                                float((factors - 1)[moving].sum() * spec.dt_s),
                                tuple(sorted(slowed)))
+
+
+def _keep_where_slowest(plane, out: np.ndarray, planned: np.ndarray, stuck: dict,
+                        slowest: np.ndarray, per_frame: np.ndarray, step: np.ndarray,
+                        ramp: int) -> dict:
+    """Give each ``stuck`` robot (in place, in ``out``) its planned path where the plan is as
+    slow as it gets (``slowest``, per step of ``planned``: there the planned path holds the
+    limits itself) and its averaged path elsewhere, the two blended over ``ramp`` frames
+    inside those stretches, where the result holds the limits and stays clear; returns the
+    robots still stuck. (Final poses a hair's breadth apart leave no room for any averaging
+    of the approach, however slow.)"""
+    inside = np.concatenate([slowest, slowest[-1:]]) if slowest.size else slowest
+    if not inside.any():
+        return stuck
+    depth = distance_transform_edt(inside)                  # frames to the nearest outside
+    weight = np.clip((depth - 1) / (ramp + 1), 0.0, 1.0)[:, None]
+    left = {}
+    for i, steps in stuck.items():
+        averaged = _averaged(out[:, [i]], per_frame)[0]
+        path = averaged + weight * (planned[:, i] - averaged)
+        fine = all(_within(path[:, [k]], per_frame[k])[0] for k in (0, 1)) and \
+            (np.abs(np.diff(path, axis=0)) <= step * (1 + ACCEL_SLACK)).all()
+        if not (fine and _keep(plane, out, i, path)):
+            left[i] = steps
+    return left
+
+
+def _keep(plane, out: np.ndarray, i: int, path: np.ndarray) -> bool:
+    """Put ``path`` into ``out`` for robot ``i`` where it stays clear of the neighbours."""
+    if blocked_steps(plane, out, i, path).size:
+        return False
+    out[:, i] = path
+    return True
 
 
 def _slowed(factors: np.ndarray, hit: np.ndarray, reach: int, slowest: int) -> np.ndarray:

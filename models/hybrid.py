@@ -142,8 +142,9 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         (:func:`models.lattice.plan_lattice`: every robot steps home from its target,
         choosing among nine joint moves, each step certified in continuous time), played
         backwards, simplified and retimed within the spec's acceleration limits (as are the
-        stages that place what it leaves home); the field's options do not apply (``approach`` must be left out), and
-        a positioner it cannot bring home stays there, reported in ``blocked``.
+        stages that place what it leaves home); the field's options do not apply
+        (``approach`` must be left out), and a positioner it cannot bring home stays there,
+        reported in ``blocked``.
         ``"reverse"``: plan backwards — the field drives every positioner from
         its target to home, and the run played backwards is the coordination (see
         docs/hybrid.md). A positioner that does not get home is retried once with the top

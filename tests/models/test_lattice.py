@@ -181,8 +181,18 @@ def test_a_simplified_plan_never_dips_below_the_collision_distance():
 
 def test_final_poses_just_clear_of_each_other_still_get_home():
     """SDSS-V, 547 robots, seed 0: robots 433 and 508 end 0.43 µm above the collision
-    distance; certified with a margin above it, neither could ever move."""
+    distance; certified with a margin above it, neither could ever move. Retimed for the
+    acceleration limits, no averaging of their approach stays clear, however slow: they keep
+    their planned paths where the plan is slowest, within the limits."""
+    from models.acceleration import ACCEL_SLACK, max_acceleration
+    from models.geometry import joint_accelerations_deg_s2
+
     plane = hex_focal_plane(547, SDSS_V)
     targets = collision_free_poses(plane, np.random.default_rng(0))
     plan = plan_lattice(plane, targets, seed=0)
     assert plan.reached[[433, 508]].all()
+    limit = joint_accelerations_deg_s2(SDSS_V) * (1 + ACCEL_SLACK)
+    assert (max_acceleration(plan.trajectory, SDSS_V.dt_s) <= limit).all()
+    assert 0 < plan.slowed_s < plan.duration_s
+    replay = replay_plan(plane, plan.plan(), targets)
+    assert replay.collisions == [] and replay.at_target
