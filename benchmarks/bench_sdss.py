@@ -111,7 +111,7 @@ with a narrow priority zone (``fibersct hybrid --approach line --zone-mm 1``), a
 lattice planner (:func:`models.lattice.plan_lattice`), as it plans and with its paths
 simplified (``simplify=True``), each speed-limited (joints change speed at once, as the
 field planners and kaiju's plans do) and retimed within the spec's acceleration limits
-(``accel``; simplified and retimed is what ``simulate`` and the CLI use). Each returns its
+(``accel``; retimed, not simplified, is what ``simulate`` and the CLI use). Each returns its
 result and a function giving the :class:`Outcome` (called after the CPU time is taken)."""
 MAX_DRAWS = 200   # redraws of one robot's pose before the field is given up
 

@@ -141,8 +141,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         its target. ``"lattice"``: not the field but the lattice planner
         (:func:`models.lattice.plan_lattice`: every robot steps home from its target,
         choosing among nine joint moves, each step certified in continuous time), played
-        backwards, simplified and retimed within the spec's acceleration limits (as are the
-        stages that place what it leaves home); the field's options do not apply
+        backwards and retimed within the spec's acceleration limits (as are the stages that
+        place what it leaves home); the field's options do not apply
         (``approach`` must be left out), and a positioner it cannot bring home stays there,
         reported in ``blocked``.
         ``"reverse"``: plan backwards — the field drives every positioner from
@@ -288,8 +288,9 @@ def _lattice(focal_plane, assignment, rank, t_max, tolerance_mm, record) -> Hybr
     frames; collisions by its certified steps (none); fibre errors as for the field."""
     assigned = assignment.target_of >= 0
     target = np.array(assignment.poses, dtype=float)
-    plan = plan_lattice(focal_plane, target, active=assigned, priorities=rank, t_max=t_max,
-                        simplify=True)
+    # not simplified: retimed plans are commands every frame anyway, and the simplified
+    # paths' sharper corners cost more slowing (docs/hybrid.md, "Acceleration limits")
+    plan = plan_lattice(focal_plane, target, active=assigned, priorities=rank, t_max=t_max)
     reached, dt = plan.reached, plan.dt_s
     trajectory = plan.trajectory
     away = np.abs(trajectory - trajectory[-1]).max(axis=2) > 0       # frames × robots
