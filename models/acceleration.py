@@ -129,15 +129,15 @@ def limit_acceleration(plane: FocalPlane, trajectory: np.ndarray,
 
 
 def _keep_where_slowest(plane, out: np.ndarray, planned: np.ndarray, stuck: dict,
-                        slowest: np.ndarray, per_frame: np.ndarray, step: np.ndarray,
+                        at_slowest: np.ndarray, per_frame: np.ndarray, step: np.ndarray,
                         ramp: int) -> dict:
     """Give each ``stuck`` robot (in place, in ``out``) its planned path where the plan is as
-    slow as it gets (``slowest``, per step of ``planned``: there the planned path holds the
+    slow as it gets (``at_slowest``, per step of ``planned``: there the planned path holds the
     limits itself) and its averaged path elsewhere, the two blended over ``ramp`` frames
     inside those stretches, where the result holds the limits and stays clear; returns the
     robots still stuck. (Final poses a hair's breadth apart leave no room for any averaging
     of the approach, however slow.)"""
-    inside = np.concatenate([slowest, slowest[-1:]]) if slowest.size else slowest
+    inside = np.concatenate([at_slowest, at_slowest[-1:]]) if at_slowest.size else at_slowest
     if not inside.any():
         return stuck
     depth = distance_transform_edt(inside)                  # frames to the nearest outside
