@@ -47,7 +47,7 @@ from models.geometry import (
 )
 from models.plans import Plan
 from models.smoothing import simplify_paths
-from models.sweep import clear_throughout
+from models.sweep import clear_throughout, step_displacement_mm
 
 __all__ = ["FOLD_WEIGHT", "LATTICE_STEP_S", "PATIENCE", "REPULSION_MM", "STALL_STEPS",
            "WANDER_STEPS", "LatticePlan", "plan_lattice"]
@@ -266,6 +266,8 @@ class _Reverse:
         self.i_of = np.concatenate([pairs[:, 0], pairs[:, 1]])   # both directions
         self.j_of = np.concatenate([pairs[:, 1], pairs[:, 0]])
         self.step_deg = joint_speeds_deg_s(self.spec) * step_s
+        # the farthest any arm point moves in one step (a bound, sweep.step_displacement_mm)
+        self.step_mm = float(step_displacement_mm(self.spec, np.zeros(2), self.step_deg))
         self.rank = rank
         self.planned, self.blocked = self._start(targets, active)
         self.q = np.where(self.planned[:, None], targets, self.home)
@@ -343,8 +345,12 @@ class _Reverse:
             return ok, near
         i, j = self.i_of[edges], self.j_of[edges]
         spec, centers = self.spec, self.plane.centers
+        now = segments_clearance(spec, arms_now[i], arms_now[j])
+        # farther apart than a step can close, every move stays clear and unrepelled
+        near_pair = now < self.d_c + REPULSION_MM + self.step_mm
+        i, j, now = i[near_pair], j[near_pair], now[near_pair]
         g1 = segments_clearance(spec, arms[i], arms_now[j][:, None]).reshape(-1)
-        g0 = np.repeat(segments_clearance(spec, arms_now[i], arms_now[j]), k)
+        g0 = np.repeat(now, k)
         still = np.repeat(self.q[j], k, 0)
         bad = ~clear_throughout(spec, np.repeat(centers[i], k, 0), np.repeat(self.q[i], k, 0),
                                 proposal[i].reshape(-1, 2), np.repeat(centers[j], k, 0),
