@@ -15,8 +15,8 @@ the acceleration limits), the largest joint acceleration of the recorded plans (
 limit is 1800°/s²; the speed-limited plans change speed within a frame), and collisions in
 continuous time (the simulator's count; for the lattice planner,
 :func:`models.plans.replay_plan` of its plan).
-``--polygons`` adds an independent check (shapely polygons of the beta arms, grown by the
-2 mm buffer, at every frame and midpoint) on the layouts up to 127 robots, and on every
+``--polygons`` adds an independent check (shapely polygons of the colliding arms, grown by
+the collision buffer, at every frame and midpoint) on the layouts up to 127 robots, and on every
 layout for the lattice planner (whose plans last seconds, not the field's 30).
 
 Peer: kaiju (SDSS-V's planner, MDP2 mode) is not on the package index here; its figures, from

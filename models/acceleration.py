@@ -10,7 +10,7 @@ every ``dt_s`` that respect ``alpha_accel_deg_s2`` and ``beta_accel_deg_s2``:
   across ``w`` frames over ``w``: the smallest window (per joint) that meets the limit is
   taken. The averaged path leaves the planned one by a fraction of the window's travel, so
   it is kept only where it stays clear of every neighbour in continuous time (the planner's
-  certification, :func:`models.smoothing.path_clear`), robots taken one after the other,
+  certification, :func:`models.smoothing.blocked_steps`), robots taken one after the other,
   each against the others' paths as they are by then.
 - **Slowing down.** Where a robot's averaged path meets a neighbour, the plan's steps
   around there (within half the widest window) are played 2, 4, 8, … times slower, every
@@ -122,7 +122,7 @@ def limit_acceleration(plane: FocalPlane, trajectory: np.ndarray,
         slowed |= set(stuck)
         hit = np.unique(origin[np.concatenate(list(stuck.values()))])
         factors = _slowed(factors, hit, pad, slowest)
-    moving = np.any(padded[1:] != padded[:-1], axis=(1, 2))
+    moving = _moving(padded)
     return AccelerationLimited(_trimmed(out),
                                float((factors - 1)[moving].sum() * spec.dt_s),
                                tuple(sorted(slowed)))
@@ -148,17 +148,18 @@ def _keep_where_slowest(plane, out: np.ndarray, planned: np.ndarray, stuck: dict
         path = averaged + weight * (planned[:, i] - averaged)
         fine = all(_within(path[:, [k]], per_frame[k])[0] for k in (0, 1)) and \
             (np.abs(np.diff(path, axis=0)) <= step * (1 + ACCEL_SLACK)).all()
-        if not (fine and _keep(plane, out, i, path)):
+        if not (fine and not _keep(plane, out, i, path).size):
             left[i] = steps
     return left
 
 
-def _keep(plane, out: np.ndarray, i: int, path: np.ndarray) -> bool:
-    """Put ``path`` into ``out`` for robot ``i`` where it stays clear of the neighbours."""
-    if blocked_steps(plane, out, i, path).size:
-        return False
-    out[:, i] = path
-    return True
+def _keep(plane, out: np.ndarray, i: int, path: np.ndarray) -> np.ndarray:
+    """Put ``path`` into ``out`` for robot ``i`` where it stays clear of the neighbours;
+    returns the steps in which it does not (none where it was put)."""
+    steps = blocked_steps(plane, out, i, path)
+    if not steps.size:
+        out[:, i] = path
+    return steps
 
 
 def _slowed(factors: np.ndarray, hit: np.ndarray, reach: int, slowest: int) -> np.ndarray:
@@ -180,11 +181,9 @@ def _average_clear(plane, out: np.ndarray, robots: list, per_frame: np.ndarray) 
     while left:
         stuck = {}
         for i, path in zip(left, _averaged(out[:, left], per_frame)):
-            steps = blocked_steps(plane, out, i, path)
+            steps = _keep(plane, out, i, path)
             if steps.size:
                 stuck[i] = steps
-            else:
-                out[:, i] = path
         if len(stuck) == len(left):
             return stuck
         left = list(stuck)
@@ -230,9 +229,14 @@ def _dilated(trajectory: np.ndarray, factors: np.ndarray) -> tuple[np.ndarray, n
     return np.concatenate([inner, trajectory[-1:]]), origin
 
 
+def _moving(trajectory: np.ndarray) -> np.ndarray:
+    """Per step (frame ``f`` to ``f + 1``), whether any robot moves in it."""
+    return np.any(trajectory[1:] != trajectory[:-1], axis=(1, 2))
+
+
 def _trimmed(trajectory: np.ndarray) -> np.ndarray:
     """Without the still frames before the first move and after the last."""
-    moving = np.flatnonzero(np.any(trajectory[1:] != trajectory[:-1], axis=(1, 2)))
+    moving = np.flatnonzero(_moving(trajectory))
     if not moving.size:
         return trajectory[:1]
     return trajectory[moving[0]:moving[-1] + 2]
