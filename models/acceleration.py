@@ -10,7 +10,7 @@ every ``dt_s`` that respect ``alpha_accel_deg_s2`` and ``beta_accel_deg_s2``:
   across ``w`` frames over ``w``: the smallest window (per joint) that meets the limit is
   taken. The averaged path leaves the planned one by a fraction of the window's travel, so
   it is kept only where it stays clear of every neighbour in continuous time (the planner's
-  certification, :func:`models.smoothing.blocked_steps`), robots taken one after the other,
+  certification, :class:`models.smoothing.CertifiedPaths`), robots taken one after the other,
   each against the others' paths as they are by then.
 - **Slowing down.** Where a robot's averaged path meets a neighbour, the plan's steps
   around there (within half the widest window) are played 2, 4, 8, … times slower, every
@@ -43,7 +43,7 @@ from scipy.ndimage import distance_transform_edt
 
 from models.focal_plane import FocalPlane
 from models.geometry import joint_accelerations_deg_s2, joint_speeds_deg_s
-from models.smoothing import blocked_steps
+from models.smoothing import CertifiedPaths
 
 __all__ = ["ACCEL_SLACK", "AccelerationLimited", "box_average", "limit_acceleration",
            "max_acceleration"]
@@ -113,25 +113,24 @@ def limit_acceleration(plane: FocalPlane, trajectory: np.ndarray,
     slowed: set = set()
     while True:
         planned, origin = _dilated(padded, factors)
-        out = planned.copy()
-        stuck = _average_clear(plane, out, robots, per_frame)
-        stuck = _keep_where_slowest(plane, out, planned, stuck, factors[origin] >= slowest,
-                                    per_frame, step, pad)
+        paths = CertifiedPaths(plane, planned)
+        stuck = _average_clear(paths, robots, per_frame)
+        stuck = _keep_where_slowest(paths, stuck, factors[origin] >= slowest, per_frame,
+                                    step, pad)
         if not stuck:
             break
         slowed |= set(stuck)
         hit = np.unique(origin[np.concatenate(list(stuck.values()))])
         factors = _slowed(factors, hit, pad, slowest)
     moving = _moving(padded)
-    return AccelerationLimited(_trimmed(out),
+    return AccelerationLimited(_trimmed(paths.out),
                                float((factors - 1)[moving].sum() * spec.dt_s),
                                tuple(sorted(slowed)))
 
 
-def _keep_where_slowest(plane, out: np.ndarray, planned: np.ndarray, stuck: dict,
-                        at_slowest: np.ndarray, per_frame: np.ndarray, step: np.ndarray,
-                        ramp: int) -> dict:
-    """Give each ``stuck`` robot (in place, in ``out``) its planned path where the plan is as
+def _keep_where_slowest(paths: CertifiedPaths, stuck: dict, at_slowest: np.ndarray,
+                        per_frame: np.ndarray, step: np.ndarray, ramp: int) -> dict:
+    """Give each ``stuck`` robot (in ``paths.out``) its planned path where the plan is as
     slow as it gets (``at_slowest``, per step of ``planned``: there the planned path holds the
     limits itself) and its averaged path elsewhere, the two blended over ``ramp`` frames
     inside those stretches, where the result holds the limits and stays clear; returns the
@@ -144,22 +143,13 @@ def _keep_where_slowest(plane, out: np.ndarray, planned: np.ndarray, stuck: dict
     weight = np.clip((depth - 1) / (ramp + 1), 0.0, 1.0)[:, None]
     left = {}
     for i, steps in stuck.items():
-        averaged = _averaged(out[:, [i]], per_frame)[0]
-        path = averaged + weight * (planned[:, i] - averaged)
+        averaged = _averaged(paths.out[:, [i]], per_frame)[0]
+        path = averaged + weight * (paths.planned[:, i] - averaged)
         fine = all(_within(path[:, [k]], per_frame[k])[0] for k in (0, 1)) and \
             (np.abs(np.diff(path, axis=0)) <= step * (1 + ACCEL_SLACK)).all()
-        if not (fine and not _keep(plane, out, i, path).size):
+        if not (fine and not paths.keep(i, path).size):
             left[i] = steps
     return left
-
-
-def _keep(plane, out: np.ndarray, i: int, path: np.ndarray) -> np.ndarray:
-    """Put ``path`` into ``out`` for robot ``i`` where it stays clear of the neighbours;
-    returns the steps in which it does not (none where it was put)."""
-    steps = blocked_steps(plane, out, i, path)
-    if not steps.size:
-        out[:, i] = path
-    return steps
 
 
 def _slowed(factors: np.ndarray, hit: np.ndarray, reach: int, slowest: int) -> np.ndarray:
@@ -173,15 +163,19 @@ def _slowed(factors: np.ndarray, hit: np.ndarray, reach: int, slowest: int) -> n
     return np.where(near, np.minimum(factors * 2, slowest), factors)
 
 
-def _average_clear(plane, out: np.ndarray, robots: list, per_frame: np.ndarray) -> dict:
-    """Average each robot's path in ``out`` (in place) where it stays clear, passes over the
+def _average_clear(paths: CertifiedPaths, robots: list, per_frame: np.ndarray) -> dict:
+    """Average each robot's path in ``paths.out`` where it stays clear, passes over the
     robots until none more succeeds; returns the robots left as they were, each with the
     steps in which its averaged path was not clear."""
-    left = list(robots)
+    first = paths.keep_in_order(robots, np.stack(_averaged(paths.out[:, robots], per_frame),
+                                                 axis=1))
+    if len(first) == len(robots):
+        return first
+    left = list(first)
     while left:
         stuck = {}
-        for i, path in zip(left, _averaged(out[:, left], per_frame)):
-            steps = _keep(plane, out, i, path)
+        for i, path in zip(left, _averaged(paths.out[:, left], per_frame)):
+            steps = paths.keep(i, path)
             if steps.size:
                 stuck[i] = steps
         if len(stuck) == len(left):

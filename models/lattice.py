@@ -322,7 +322,9 @@ class _Reverse:
         arms_now = arm_segments(self.spec, centers, self.q[:, 0], self.q[:, 1])
         arms = arm_segments(self.spec, centers[:, None], proposal[..., 0], proposal[..., 1])
         moving = self.away
-        ok, near = self._clear_of_still(proposal, arms, arms_now, moving)
+        a, b = self.plane.neighbours[:, 0], self.plane.neighbours[:, 1]
+        gap_now = segments_clearance(self.spec, arms_now[a], arms_now[b])   # per pair
+        ok, near = self._clear_of_still(proposal, arms, arms_now, moving, gap_now)
         cost = np.where(self.wander[:, None] > 0, 0.0, self._to_go(proposal))
         cost = cost + REPULSION_GAIN * near + self.rng.uniform(0, 1e-3, cost.shape)
         cost[~ok] = np.inf
@@ -330,13 +332,14 @@ class _Reverse:
         cost[:, _STAY] = np.where(moving, cost[:, _STAY], -np.inf)
         choice = np.argmin(cost, axis=1)
         rows = np.arange(len(choice))
-        self.q = self._resolve(proposal[rows, choice], arms[rows, choice], arms_now)
+        self.q = self._resolve(proposal[rows, choice], arms[rows, choice], arms_now, gap_now)
         self._progress()
 
-    def _clear_of_still(self, proposal, arms, arms_now, moving):
+    def _clear_of_still(self, proposal, arms, arms_now, moving, gap_now):
         """Per robot and move: clear of every neighbour standing still for the step, and
         the repulsion the move meets. ``arms``: the moves' arm segments, ``arms_now``
-        the current ones (each robot's kinematics once, gathered by pair)."""
+        the current ones (each robot's kinematics once, gathered by pair), ``gap_now`` the
+        pairs' clearances now (``plane.neighbours`` order)."""
         n, k = proposal.shape[:2]
         ok = np.ones((n, k), bool)
         near = np.zeros((n, k))
@@ -345,7 +348,7 @@ class _Reverse:
             return ok, near
         i, j = self.i_of[edges], self.j_of[edges]
         spec, centers = self.spec, self.plane.centers
-        now = segments_clearance(spec, arms_now[i], arms_now[j])
+        now = np.concatenate([gap_now, gap_now])[edges]            # both directions
         # farther apart than a step can close, every move stays clear and unrepelled
         near_pair = now < self.d_c + REPULSION_MM + self.step_mm
         i, j, now = i[near_pair], j[near_pair], now[near_pair]
@@ -361,22 +364,24 @@ class _Reverse:
         ok[:, _STAY] = True      # standing still keeps every pair as it was
         return ok, near
 
-    def _resolve(self, new: np.ndarray, arms_new: np.ndarray, arms_now) -> np.ndarray:
+    def _resolve(self, new: np.ndarray, arms_new: np.ndarray, arms_now,
+                 gap_now: np.ndarray) -> np.ndarray:
         """Both robots of a neighbour pair moving in one step: where their moves meet, the
-        one of lower priority stays (staying was checked against every moving neighbour)."""
+        one of lower priority stays (staying was checked against every moving neighbour).
+        Pairs farther apart now (``gap_now``) than two steps can close cannot meet."""
         # a wandering robot first, then the longer stuck, then the given priorities
         priority = (self.rank / (self.rank.max() + 1) + self.since / PATIENCE
                     + 2.0 * (self.wander > 0))
         centers = self.plane.centers
+        close = gap_now < self.d_c + 2 * self.step_mm
         while True:
             moves = (new != self.q).any(axis=1)
             a, b = self.plane.neighbours[:, 0], self.plane.neighbours[:, 1]
-            both = np.flatnonzero(moves[a] & moves[b])
+            both = np.flatnonzero(moves[a] & moves[b] & close)
             if not both.size:
                 return new
-            a, b = a[both], b[both]
+            a, b, g0 = a[both], b[both], gap_now[both]
             g1 = segments_clearance(self.spec, arms_new[a], arms_new[b])
-            g0 = segments_clearance(self.spec, arms_now[a], arms_now[b])
             meet = ~clear_throughout(self.spec, centers[a], self.q[a], new[a], centers[b],
                                      self.q[b], new[b], self.d_c, ends=(g0, g1))
             if not meet.any():
