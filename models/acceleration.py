@@ -153,11 +153,17 @@ def _keep_where_slowest(paths: CertifiedPaths, stuck: dict, at_slowest: np.ndarr
 
 
 def _slowed(factors: np.ndarray, hit: np.ndarray, reach: int, slowest: int) -> np.ndarray:
-    """``factors`` doubled (at most ``slowest``) on the steps within ``reach`` of a ``hit``
-    step, or everywhere once those are all ``slowest`` already."""
+    """``factors`` doubled (at most ``slowest``) on the steps near a ``hit`` step, or
+    everywhere once those are all ``slowest`` already. Near: within ``reach / f²`` steps (at
+    least one) of a hit played ``f`` times slower; ``f`` times slower the averaging window
+    needs ``f`` times fewer frames, each ``1/f`` of a step, so the averaged path leaves the
+    planned one over ``f²`` times fewer steps. (Slowing the whole ``reach`` every time
+    made a two-robot placement stage of PAPER 116, random assignment, 11.9 s longer
+    instead of 6.3 s.)"""
     near = np.zeros(len(factors), bool)
     for h in hit.tolist():
-        near[max(0, h - reach):h + reach + 1] = True
+        r = max(1, reach // int(factors[h]) ** 2)
+        near[max(0, h - r):h + r + 1] = True
     if (factors[near] >= slowest).all():
         near[:] = True
     return np.where(near, np.minimum(factors * 2, slowest), factors)

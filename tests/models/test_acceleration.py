@@ -15,6 +15,7 @@ from models import MOONS, PAPER, SDSS_V, PositionerSpec, hex_focal_plane
 from models.acceleration import (
     ACCEL_SLACK,
     _dilated,
+    _slowed,
     box_average,
     limit_acceleration,
     max_acceleration,
@@ -72,6 +73,23 @@ def test_slowed_steps_keep_the_path_and_its_frames(poses, factors):
         a, b, p = trajectory[g, 0], trajectory[g + 1, 0], slowed[f, 0]
         share = (f - kept[g]) / factors[g]
         assert np.allclose(p, a + share * (b - a))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from([1, 2, 4, 8, 16, 20]), min_size=1, max_size=60),
+       st.data(), st.integers(1, 12))
+def test_slowing_doubles_the_steps_near_each_hit_and_no_others(factors, data, reach):
+    """Near a hit played ``f`` times slower: within ``reach // f²`` steps (at least 1);
+    those steps are doubled (at most the slowest), the others kept, unless the steps near
+    the hits were all slowest already: then every step is doubled."""
+    factors, slowest = np.array(factors), 20
+    hit = data.draw(st.lists(st.integers(0, len(factors) - 1), min_size=1, max_size=4))
+    slowed = _slowed(factors, np.array(hit), reach, slowest)
+    doubled = np.minimum(2 * factors, slowest)
+    near = np.array([any(abs(g - h) <= max(1, reach // int(factors[h]) ** 2) for h in hit)
+                     for g in range(len(factors))])
+    everywhere = (factors[near] >= slowest).all()
+    assert np.array_equal(slowed, doubled if everywhere else np.where(near, doubled, factors))
 
 
 @settings(max_examples=200, deadline=None)
