@@ -141,33 +141,21 @@ class CertifiedPaths:
     def keep_in_order(self, robots, paths: np.ndarray) -> dict:
         """:meth:`keep` for each robot of ``robots`` in turn (its path ``paths[:, r]``,
         ``(frames, len(robots), 2)``), each against the others as they are by then; both
-        cases of every pair (the neighbour kept before it or not) are checked in one batch,
-        then decided in order. Returns the robots not kept, with their blocked steps."""
+        cases of every pair (the neighbour kept before it or not) are checked in one batch
+        (:meth:`_both_cases`), then decided in order. Returns the robots not kept, with
+        their blocked steps."""
         robots = [int(r) for r in robots]
-        n = self.plane.n_positioners
-        column = np.full(n, -1, dtype=np.int64)
+        column = np.full(self.plane.n_positioners, -1, dtype=np.int64)
         column[robots] = np.arange(len(robots))
-        i = np.repeat(np.arange(n), np.diff(self._starts))
+        i = np.repeat(np.arange(self.plane.n_positioners), np.diff(self._starts))
         j, pair = self._j[self._order], self._column[self._order]
         mine = np.flatnonzero(column[i] >= 0)
         mine = mine[np.argsort(column[i[mine]], kind="stable")]    # in the robots' order
         i, j, pair = i[mine], j[mine], pair[mine]
-        ci, cj = column[i], column[j]
-        changed = changed_steps(paths, self.out[:, robots])[:, ci]
-        off = _deviation_mm(self.spec, paths, self.planned[:, robots])
-        off_out = _deviation_mm(self.spec, self.out, self.planned)
-        room = self.low[:, pair] - off[:, ci] - self.d_c
         arms = arm_segments(self.spec, self.plane.centers[robots], paths[..., 0], paths[..., 1])
-        mine_side, out_side = (paths, arms, ci), (self.out, self.arms, j)
-        against_out = self._exact(i, j, mine_side, out_side,
-                                  changed & (room < off_out[:, j]))
-        earlier = np.flatnonzero((cj >= 0) & (cj < ci))
-        against_kept = np.zeros_like(against_out)
-        against_kept[:, earlier] = self._exact(
-            i[earlier], j[earlier], (paths, arms, ci[earlier]), (paths, arms, cj[earlier]),
-            changed[:, earlier] & (room[:, earlier] < off[:, cj[earlier]]))
-        starts = np.searchsorted(ci, np.arange(len(robots) + 1))
-        kept = np.zeros(n, bool)
+        against_out, against_kept = self._both_cases(robots, paths, arms, column, i, j, pair)
+        starts = np.searchsorted(column[i], np.arange(len(robots) + 1))
+        kept = np.zeros(self.plane.n_positioners, bool)
         stuck = {}
         for r, robot in enumerate(robots):
             e = slice(starts[r], starts[r + 1])
@@ -179,6 +167,25 @@ class CertifiedPaths:
                 kept[robot] = True
                 self.out[:, robot], self.arms[:, robot] = paths[:, r], arms[:, r]
         return stuck
+
+    def _both_cases(self, robots, paths, arms, column, i, j, pair):
+        """The blocked steps (``(frames - 1, edges)``) of robot ``i[e]`` on its new path
+        (``paths``, ``arms``: column ``column[i[e]]``) against ``j[e]`` on ``out``, and
+        against ``j[e]`` on its new path where ``j[e]`` comes before ``i[e]``; only the
+        changed steps whose bound does not certify them are checked exactly."""
+        ci, cj = column[i], column[j]
+        changed = changed_steps(paths, self.out[:, robots])[:, ci]
+        off = _deviation_mm(self.spec, paths, self.planned[:, robots])
+        off_out = _deviation_mm(self.spec, self.out, self.planned)
+        room = self.low[:, pair] - off[:, ci] - self.d_c
+        against_out = self._exact(i, j, (paths, arms, ci), (self.out, self.arms, j),
+                                  changed & (room < off_out[:, j]))
+        earlier = np.flatnonzero((cj >= 0) & (cj < ci))
+        against_kept = np.zeros_like(against_out)
+        against_kept[:, earlier] = self._exact(
+            i[earlier], j[earlier], (paths, arms, ci[earlier]), (paths, arms, cj[earlier]),
+            changed[:, earlier] & (room[:, earlier] < off[:, cj[earlier]]))
+        return against_out, against_kept
 
     def _exact(self, i, j, side_i, side_j, checked) -> np.ndarray:
         """:func:`blocked_pair_steps` of pairs ``(i[e], j[e])``, each side given as (paths,
