@@ -13,7 +13,8 @@ every ``dt_s`` that respect ``alpha_accel_deg_s2`` and ``beta_accel_deg_s2``:
   certification, :class:`models.smoothing.CertifiedPaths`), robots taken one after the other,
   each against the others' paths as they are by then.
 - **Slowing down.** Where a robot's averaged path meets a neighbour, the plan's steps
-  around there (within half the widest window) are played 2, 4, 8, … times slower, every
+  around there (within half the widest window, narrowing as ``1/f²`` around a step
+  already ``f`` times slower) are played 2, 4, 8, … times slower, every
   robot's: each step gets frames inserted on its straight joint lines, so every robot keeps
   its path and its timing relative to the others, and every clearance certified before
   still holds. Slower, a speed change spreads over more frames, so the averaging window
@@ -158,8 +159,8 @@ def _slowed(factors: np.ndarray, hit: np.ndarray, reach: int, slowest: int) -> n
     least one) of a hit played ``f`` times slower; ``f`` times slower the averaging window
     needs ``f`` times fewer frames, each ``1/f`` of a step, so the averaged path leaves the
     planned one over ``f²`` times fewer steps. (Slowing the whole ``reach`` every time
-    made a two-robot placement stage of PAPER 116, random assignment, 11.9 s longer
-    instead of 6.3 s.)"""
+    added 14.1 s to a 4.8 s two-robot placement stage of PAPER 116, random assignment;
+    this adds 6.5 s.)"""
     near = np.zeros(len(factors), bool)
     for h in hit.tolist():
         r = max(1, reach // int(factors[h]) ** 2)
