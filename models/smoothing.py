@@ -118,25 +118,15 @@ class CertifiedPaths:
         """The steps in which robot ``i`` on ``path`` is not certified clear of its
         neighbours on ``out``; only steps where ``path`` differs from ``out``'s are checked
         (elsewhere nothing changed)."""
-        edges = self._order[self._starts[i]:self._starts[i + 1]]
-        j, column = self._j[edges], self._column[edges]
-        changed = changed_steps(path[:, None], self.out[:, [i]])[:, 0]
-        if not changed.any() or not j.size:
-            return np.zeros(0, dtype=np.int64)
-        off_i = _deviation_mm(self.spec, path, self.planned[:, i])
-        off_j = _deviation_mm(self.spec, self.out[:, j], self.planned[:, j])
-        doubt = changed[:, None] & (self.low[:, column] - off_i[:, None] - off_j < self.d_c)
-        if not doubt.any():
-            return np.zeros(0, dtype=np.int64)
-        frames, k = len(path), j.size
-        arms_i = arm_segments(self.spec, self.plane.centers[i], path[:, 0], path[:, 1])
-        blocked = blocked_pair_steps(
-            self.spec, np.broadcast_to(self.plane.centers[i], (k, 2)),
-            np.broadcast_to(path[:, None], (frames, k, 2)), self.plane.centers[j],
-            self.out[:, j], doubt,
-            arms=(np.broadcast_to(arms_i[:, None], (frames, k) + arms_i.shape[1:]),
-                  self.arms[:, j]))
-        return np.flatnonzero(blocked.any(axis=1))
+        column, edge_i, j, pair = self._edges([i])
+        arms = self._arms_along([i], path[:, None])
+        against_out, _ = self._both_cases([i], path[:, None], arms, column, edge_i, j, pair)
+        return np.flatnonzero(against_out.any(axis=1))
+
+    def keep(self, i: int, path: np.ndarray) -> np.ndarray:
+        """Put ``path`` into ``out`` for robot ``i`` where it stays clear of the neighbours;
+        returns the steps in which it does not (none where it was put)."""
+        return self.keep_in_order([i], path[:, None]).get(i, np.zeros(0, dtype=np.int64))
 
     def keep_in_order(self, robots, paths: np.ndarray) -> dict:
         """:meth:`keep` for each robot of ``robots`` in turn (its path ``paths[:, r]``,
@@ -145,14 +135,8 @@ class CertifiedPaths:
         (:meth:`_both_cases`), then decided in order. Returns the robots not kept, with
         their blocked steps."""
         robots = [int(r) for r in robots]
-        column = np.full(self.plane.n_positioners, -1, dtype=np.int64)
-        column[robots] = np.arange(len(robots))
-        i = np.repeat(np.arange(self.plane.n_positioners), np.diff(self._starts))
-        j, pair = self._j[self._order], self._column[self._order]
-        mine = np.flatnonzero(column[i] >= 0)
-        mine = mine[np.argsort(column[i[mine]], kind="stable")]    # in the robots' order
-        i, j, pair = i[mine], j[mine], pair[mine]
-        arms = arm_segments(self.spec, self.plane.centers[robots], paths[..., 0], paths[..., 1])
+        column, i, j, pair = self._edges(robots)
+        arms = self._arms_along(robots, paths)
         against_out, against_kept = self._both_cases(robots, paths, arms, column, i, j, pair)
         starts = np.searchsorted(column[i], np.arange(len(robots) + 1))
         kept = np.zeros(self.plane.n_positioners, bool)
@@ -168,6 +152,24 @@ class CertifiedPaths:
                 self.out[:, robot], self.arms[:, robot] = paths[:, r], arms[:, r]
         return stuck
 
+    def _edges(self, robots: list) -> tuple:
+        """Each robot's column in ``robots`` (``-1`` for the others), and the neighbour
+        pairs from ``robots`` (robot, neighbour, pair index in ``plane.neighbours``),
+        grouped by robot in the order of ``robots``."""
+        column = np.full(self.plane.n_positioners, -1, dtype=np.int64)
+        column[robots] = np.arange(len(robots))
+        starts = self._starts[robots]
+        counts = self._starts[np.asarray(robots, dtype=np.int64) + 1] - starts
+        first = np.repeat(np.cumsum(counts) - counts, counts)        # each robot's run
+        edges = self._order[np.repeat(starts, counts) + np.arange(counts.sum()) - first]
+        i = np.repeat(np.asarray(robots, dtype=np.int64), counts)
+        return column, i, self._j[edges], self._column[edges]
+
+    def _arms_along(self, robots: list, paths: np.ndarray) -> np.ndarray:
+        """The arm segments of ``robots`` along ``paths`` (``(frames, len(robots), 2)``)."""
+        return arm_segments(self.spec, self.plane.centers[robots], paths[..., 0],
+                            paths[..., 1])
+
     def _both_cases(self, robots, paths, arms, column, i, j, pair):
         """The blocked steps (``(frames - 1, edges)``) of robot ``i[e]`` on its new path
         (``paths``, ``arms``: column ``column[i[e]]``) against ``j[e]`` on ``out``, and
@@ -176,10 +178,11 @@ class CertifiedPaths:
         ci, cj = column[i], column[j]
         changed = changed_steps(paths, self.out[:, robots])[:, ci]
         off = _deviation_mm(self.spec, paths, self.planned[:, robots])
-        off_out = _deviation_mm(self.spec, self.out, self.planned)
+        near, at = np.unique(j, return_inverse=True)     # each neighbour's deviation once
+        off_out = _deviation_mm(self.spec, self.out[:, near], self.planned[:, near])[:, at]
         room = self.low[:, pair] - off[:, ci] - self.d_c
         against_out = self._exact(i, j, (paths, arms, ci), (self.out, self.arms, j),
-                                  changed & (room < off_out[:, j]))
+                                  changed & (room < off_out))
         earlier = np.flatnonzero((cj >= 0) & (cj < ci))
         against_kept = np.zeros_like(against_out)
         against_kept[:, earlier] = self._exact(
@@ -201,16 +204,6 @@ class CertifiedPaths:
                 self.spec, centers[i[some]], paths_i[:, a], centers[j[some]], paths_j[:, b],
                 checked[:, some], arms=(arms_i[:, a], arms_j[:, b]))
         return blocked
-
-    def keep(self, i: int, path: np.ndarray) -> np.ndarray:
-        """Put ``path`` into ``out`` for robot ``i`` where it stays clear of the neighbours;
-        returns the steps in which it does not (none where it was put)."""
-        steps = self.blocked(i, path)
-        if not steps.size:
-            self.out[:, i] = path
-            self.arms[:, i] = arm_segments(self.spec, self.plane.centers[i], path[:, 0],
-                                           path[:, 1])
-        return steps
 
 
 def _planned_bounds(spec, pairs: np.ndarray, arms: np.ndarray,
