@@ -8,13 +8,18 @@ of the components, two of them joined when they share an event or an exclusion:
   plants and specs together;
 - ``"rcm"``, ``"bfs"``, ``"index"`` (:func:`plant_order`): reverse Cuthill–McKee,
   breadth-first (:func:`breadth_first_graph_order`) or index order of the plant
-  components, each spec right after the last plant it shares an event with. For plants
-  that interact along a sparse graph (positioners on a focal plane) ``"rcm"`` measured
-  fastest.
+  components, each spec right after the last plant it shares an event with;
+- ``"width"`` (:func:`width_order`): the order whose prefixes leave the fewest distinct
+  constraints on the components after them, counted from the exclusions' matrices — for
+  positioners on a focal plane it measured 10–30× faster than ``"rcm"``
+  (docs/symbolic.md).
+
+:func:`state_codes` chooses, inside a component, which state gets which binary code.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -25,10 +30,10 @@ from scipy.sparse.csgraph import depth_first_order
 
 from supervisor.automaton import Automaton
 
-__all__ = ["ORDERS", "breadth_first_graph_order", "component_order", "plant_order",
-           "shared_event_order"]
+__all__ = ["ORDERS", "breadth_first_graph_order", "component_order", "order_cost",
+           "plant_order", "shared_event_order", "state_codes", "width_order"]
 
-ORDERS = ("shared", "rcm", "bfs", "index")
+ORDERS = ("shared", "rcm", "bfs", "index", "width")
 """The named orders of :func:`component_order`."""
 
 
@@ -138,6 +143,14 @@ def plant_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),
         plants_first = list(range(n))
     else:
         raise ValueError(f"method must be 'rcm', 'bfs' or 'index', got {method!r}")
+    return _specs_after(plants_first, plants, specs)
+
+
+def _specs_after(plants_first: list[int], plants: Sequence[Automaton],
+                 specs: Sequence[Automaton]) -> list[int]:
+    """The plant order with each spec (numbered after the plants) right after the last plant
+    that shares an event with it (first when it shares none)."""
+    owners, n = _owners(plants), len(plants)
     place = {k: x for x, k in enumerate(plants_first)}
     after: dict[int, list[int]] = {}
     for x, s in enumerate(specs):
@@ -158,6 +171,153 @@ def _owners(components: Sequence[Automaton]) -> dict[str, list[int]]:
     return owners
 
 
+WIDTH_BEAM = 256
+"""Prefixes :func:`width_order` keeps per length. On 19-positioner route planes 64 found the
+optimum of an exact search over all subsets; on 37-positioner ones 64 left one order 1.7×
+costlier than 256, and 1024 was within 4 % of 256 at three times the time (3.7 s)."""
+
+
+def width_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),
+                exclusions: Sequence[tuple[int, int, Any]] = (), beam: int = WIDTH_BEAM
+                ) -> list[int]:
+    """The plant order whose prefixes are cheapest to cut, then each spec after its last
+    plant (as :func:`plant_order`).
+
+    Below a prefix of the order, a BDD over the components needs at most as many nodes as
+    there are distinct ways the prefix's states constrain the components after it. A plant
+    ``u`` of the prefix constrains its partners after it through its *classes*: its states
+    grouped by their rows in the exclusion matrices against those partners (a partner that
+    shares an event with ``u``, or an exclusion without a matrix, tells every state apart).
+    The width of a prefix is the product of its plants' class counts; a beam search over
+    prefixes (``beam`` kept per length, each grown by every unplaced plant) minimises the
+    sum of the widths, :func:`order_cost`.
+
+    Examples
+    --------
+    >>> chain = [Automaton.from_transitions([(0, f"e{k}", 1)], 0, [1]) for k in range(4)]
+    >>> apart = np.array([[False, False], [False, True]])
+    >>> width_order(chain, exclusions=[(0, 2, apart), (2, 1, apart), (1, 3, apart)])
+    [0, 2, 1, 3]
+    """
+    cost = _PrefixCost(plants, exclusions)
+    layer: dict[int, tuple[float, float, tuple[int, ...]]] = {0: (0.0, 0.0, ())}
+    for _ in range(len(plants)):
+        grown: dict[int, tuple[float, float, tuple[int, ...]]] = {}
+        for placed, (total, width_log, order) in layer.items():
+            for v in cost.candidates(placed):
+                after = cost.added(placed, v, width_log)
+                key = placed | (1 << v)
+                entry = (total + 2.0 ** after, after, order + (v,))
+                if key not in grown or entry < grown[key]:
+                    grown[key] = entry
+        layer = dict(sorted(grown.items(), key=lambda item: item[1])[:beam])
+    (_, _, best), = layer.values() if layer else [(0.0, 0.0, ())]
+    return _specs_after(list(best), plants, specs)
+
+
+def order_cost(plants: Sequence[Automaton], exclusions: Sequence[tuple[int, int, Any]],
+               order: Sequence[int]) -> float:
+    """The sum over the prefixes of a plant order of their widths (see :func:`width_order`):
+    an estimate of the BDD nodes at the boundaries between components."""
+    cost = _PrefixCost(plants, exclusions)
+    placed, width_log, total = 0, 0.0, 0.0
+    for v in order:
+        width_log = cost.added(placed, int(v), width_log)
+        placed |= 1 << int(v)
+        total += 2.0 ** width_log
+    return total
+
+
+class _PrefixCost:
+    """The log2-width of prefixes (bit masks of placed plants), updated a plant at a time."""
+
+    def __init__(self, plants: Sequence[Automaton], exclusions):
+        n = len(plants)
+        self.n = n
+        self.labels: list[dict[int, np.ndarray]] = [{} for _ in range(n)]
+        every = [np.arange(a.n_states) for a in plants]
+        for k, l, forbidden in exclusions:
+            k, l = int(k), int(l)
+            if forbidden is None:
+                rows, cols = every[k], every[l]
+            else:
+                matrix = np.asarray(forbidden, dtype=bool)
+                rows = np.unique(matrix, axis=0, return_inverse=True)[1].reshape(-1)
+                cols = np.unique(matrix.T, axis=0, return_inverse=True)[1].reshape(-1)
+            self._join(k, l, rows)
+            self._join(l, k, cols)
+        for ks in _owners(plants).values():
+            for k in ks:
+                for l in ks:
+                    if k != l:
+                        self._join(k, l, every[k])
+        self.partners = [sum(1 << v for v in self.labels[u]) for u in range(n)]
+        self.memo: dict[tuple[int, int], float] = {}
+
+    def _join(self, u: int, v: int, labels: np.ndarray) -> None:
+        if v in self.labels[u]:
+            both = np.stack([self.labels[u][v], labels], axis=1)
+            labels = np.unique(both, axis=0, return_inverse=True)[1].reshape(-1)
+        self.labels[u][v] = labels
+
+    def term(self, u: int, outside: int) -> float:
+        """log2 of the classes of ``u``'s states as seen by its partners in ``outside``."""
+        key = (u, outside & self.partners[u])
+        if key not in self.memo:
+            columns = [labels for v, labels in self.labels[u].items() if (key[1] >> v) & 1]
+            self.memo[key] = 0.0 if not columns else math.log2(
+                len(np.unique(np.stack(columns, axis=1), axis=0)))
+        return self.memo[key]
+
+    def added(self, placed: int, v: int, width_log: float) -> float:
+        """The log2-width once ``v`` joins the prefix ``placed`` (of log2-width
+        ``width_log``): ``v``'s own term, and its placed partners now see one fewer."""
+        grown = placed | (1 << v)
+        outside = ~grown
+        width_log += self.term(v, outside)
+        for u in self.labels[v]:
+            if (placed >> u) & 1:
+                width_log += self.term(u, outside) - self.term(u, ~placed)
+        return width_log
+
+    def candidates(self, placed: int) -> list[int]:
+        """The unplaced plants."""
+        return [v for v in range(self.n) if not (placed >> v) & 1]
+
+
+def state_codes(components: Sequence[Automaton],
+                exclusions: Sequence[tuple[int, int, Any]] = ()) -> list[np.ndarray]:
+    """Per component, the binary code of each of its states (a permutation of its state
+    indices): states sorted by their rows in the component's exclusion matrices, so that
+    states the exclusions treat alike get neighbouring codes and share the BDD's nodes
+    above their last bits (on the 19-positioner route planes: 31 % fewer nodes in the
+    reachable set, half the time). A component without exclusions keeps its numbering.
+
+    Examples
+    --------
+    >>> a = Automaton.from_transitions([(0, "e", 1), (1, "f", 2)], 0, [2])
+    >>> rows = np.array([[True], [False], [True]])    # states 0 and 2 alike
+    >>> [c.tolist() for c in state_codes([a, a], [(0, 1, np.hstack([rows, rows, rows]))])]
+    [[1, 0, 2], [0, 1, 2]]
+    """
+    rows: list[list[np.ndarray]] = [[] for _ in components]
+    for k, l, forbidden in exclusions:
+        if forbidden is None:
+            continue
+        matrix = np.asarray(forbidden, dtype=bool)
+        rows[int(k)].append(matrix)
+        rows[int(l)].append(matrix.T)
+    codes = []
+    for a, mine in zip(components, rows):
+        if not mine:
+            codes.append(np.arange(a.n_states))
+            continue
+        keys = np.concatenate(mine, axis=1)
+        by_rows = np.lexsort(keys.T[::-1])       # first column most significant; stable
+        codes.append(np.argsort(by_rows))
+    return codes
+
+
 def component_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),
                     exclusions: Sequence[tuple[int, int, Any]] = (), method: str = "shared"
                     ) -> list[int]:
@@ -165,6 +325,8 @@ def component_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = ()
     numbered first."""
     if method == "shared":
         return shared_event_order(list(plants) + list(specs), exclusions)
+    if method == "width":
+        return width_order(plants, specs, exclusions)
     if method not in ORDERS:
         raise ValueError(f"order must be one of {', '.join(ORDERS)}, got {method!r}")
     return plant_order(plants, specs, exclusions, method)

@@ -34,7 +34,7 @@ from supervisor.automaton import Automaton
 from supervisor.budget import format_size, memory_budget
 from supervisor.composition import union_alphabet
 from supervisor.errors import StateLimitError
-from supervisor.ordering import shared_event_order
+from supervisor.ordering import shared_event_order, state_codes
 from supervisor.problem import Exclusion, SynthesisProblem
 
 __all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
@@ -110,9 +110,14 @@ def _from_minterms(bdd, minterms: np.ndarray, names: Sequence[str]):
 class _Encoding:
     """Variables of the components in a BDD manager: current ``x`` and next ``y`` bits."""
 
-    def __init__(self, bdd, components: list[Automaton], order: list[int]):
+    def __init__(self, bdd, components: list[Automaton], order: list[int],
+                 codes: list[np.ndarray] | None = None):
         self.bdd = bdd
         self.bits = [_bits(a.n_states) for a in components]
+        # each state's binary code (:func:`~supervisor.ordering.state_codes`), and back
+        self.code = codes if codes is not None else [np.arange(a.n_states)
+                                                     for a in components]
+        self.state_of = [np.argsort(c) for c in self.code]
         self.x = [[f"x{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
         self.y = [[f"y{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
         self.z = [[f"z{k}_{b}" for b in range(self.bits[k])] for k in range(len(components))]
@@ -131,18 +136,18 @@ class _Encoding:
 
     def states(self, k: int, mask: np.ndarray):
         """The BDD of the states of component ``k`` where ``mask`` is true."""
-        return _from_minterms(self.bdd, np.flatnonzero(mask), self.x[k])
+        return _from_minterms(self.bdd, self.code[k][np.flatnonzero(mask)], self.x[k])
 
     def assignment(self, state) -> dict:
         """The current bits of a tuple of component states (``{k: s}`` or a sequence)."""
         pairs = state.items() if isinstance(state, dict) else enumerate(state)
-        return {name: bool((s >> (self.bits[k] - 1 - b)) & 1)
+        return {name: bool((int(self.code[k][s]) >> (self.bits[k] - 1 - b)) & 1)
                 for k, s in pairs for b, name in enumerate(self.x[k])}
 
     def decode(self, assignment: dict) -> tuple[int, ...]:
         """The tuple of component states of an assignment to the current bits."""
-        return tuple(sum(int(assignment[name]) << (self.bits[k] - 1 - b)
-                         for b, name in enumerate(self.x[k]))
+        return tuple(int(self.state_of[k][sum(int(assignment[name]) << (self.bits[k] - 1 - b)
+                                              for b, name in enumerate(self.x[k]))])
                      for k in range(len(self.x)))
 
     def state(self, k: int, s: int):
@@ -152,6 +157,7 @@ class _Encoding:
     def relation(self, k: int, src: np.ndarray, dst: np.ndarray):
         """The BDD over (x_k, y_k) of the pairs ``src → dst``, bits interleaved."""
         b = self.bits[k]
+        src, dst = self.code[k][src], self.code[k][dst]
         index = np.zeros(src.size, dtype=np.int64)
         for i in range(b):
             index |= ((src.astype(np.int64) >> (b - 1 - i)) & 1) << (2 * b - 1 - 2 * i)
@@ -164,6 +170,7 @@ class _Encoding:
         first, second = (k, l) if self.level_of[self.x[k][0]] < self.level_of[self.x[l][0]] \
             else (l, k)
         s, t = np.nonzero(forbidden)
+        s, t = self.code[k][s], self.code[l][t]
         if first != k:
             s, t = t, s
         index = (s.astype(np.int64) << self.bits[second]) | t.astype(np.int64)
@@ -787,7 +794,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                          f"got {order}")
     bdd = cudd.BDD()
     bdd.configure(reordering=False, max_memory=memory)
-    enc = _Encoding(bdd, components, order)
+    enc = _Encoding(bdd, components, order, state_codes(components, exclusions))
 
     calls = [0]
     last = [time.perf_counter()]
