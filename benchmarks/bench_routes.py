@@ -15,7 +15,8 @@ targets and its plan length.
 
 Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 20 --budget 60`` (about 15
 minutes here, with another benchmark on the second core) or ``--sizes 19 --seeds 5 --budget
-300`` (about half an hour for two models); ``--markdown FILE`` saves the table and summary.
+300`` (about half an hour for two models); ``--models routes`` runs only the models named;
+``--markdown FILE`` saves the table and summary.
 """
 
 from __future__ import annotations
@@ -105,6 +106,8 @@ def main(argv=None) -> int:
     parser.add_argument("--resolution", type=float, default=15.0)
     parser.add_argument("--budget", type=float, default=120.0,
                         help="wall seconds per synthesis (default 120)")
+    parser.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS),
+                        help="the positioner models to run (default: all three)")
     parser.add_argument("--markdown", type=Path)
     args = parser.parse_args(argv)
     header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
@@ -118,7 +121,7 @@ def main(argv=None) -> int:
         for seed in range(args.seeds):
             h = hybrid_row(n, seed)
             hybrid.append(dict(n_pos=n, seed=seed, **h))
-            for model in MODELS:
+            for model in args.models:
                 r = run_case(n, seed, model, args.resolution, args.budget)
                 rows.append(dict(n=n, seed=seed, model=model, **r, hybrid_complete=(
                     h["converged"] == h["n"])))
@@ -133,7 +136,7 @@ def main(argv=None) -> int:
               "median (range) | ok where the reverse planner completes |",
               "|---:|---|---:|---:|---:|---:|---:|---|---|"]
     for n in args.sizes:
-        for model in MODELS:
+        for model in args.models:
             mine = [r for r in rows if r["n"] == n and r["model"] == model]
             ok = [r for r in mine if r["status"] == "ok"]
             ratios = [r["ratio"] for r in ok if "ratio" in r]   # (a plan may overrun)
@@ -149,7 +152,7 @@ def main(argv=None) -> int:
     lines.append("Reverse hybrid planner on the same planes: "
                  + "; ".join(_hybrid_summary([h for h in hybrid if h["n_pos"] == n], n)
                              for n in args.sizes))
-    print("\n".join(lines[-(len(args.sizes) * len(MODELS) + 4):]))
+    print("\n".join(lines[-(len(args.sizes) * len(args.models) + 4):]))
     if args.markdown:
         args.markdown.write_text("\n".join(lines) + "\n")
     return 0

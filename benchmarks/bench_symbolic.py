@@ -186,7 +186,7 @@ def main(argv=None) -> int:
                              "abstraction (symbolic, whole plane, conflict-graph order); grid")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--orders", nargs="+", default=["rcm", "bfs"],
-                        choices=["rcm", "bfs", "index"])
+                        choices=["width", "rcm", "bfs", "index"])
     parser.add_argument("--explicit-up-to", type=int, default=19,
                         help="also run the explicit engine on planes up to this size")
     parser.add_argument("--budget", type=float, default=600.0,

@@ -161,7 +161,7 @@ class CoordinationResult:
 def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg: float = 15.0,
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
-                            order: str = "rcm", pair_check: bool = True,
+                            order: str = "width", pair_check: bool = True,
                             routes=None, still_poses=None) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
@@ -205,12 +205,14 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         supervisor, projected onto the pair, would be a controllable nonblocking behaviour of
         the pair; docs/coordination.md), and the result is "empty" naming the pair, without
         the component's synthesis.
-    order : {"rcm", "bfs", "index", "shared"}
+    order : {"width", "rcm", "bfs", "index", "shared"}
         The symbolic engine's order of the positioners (:mod:`supervisor.ordering`, each
-        obstacle spec right after its positioner): reverse Cuthill–McKee of the conflict
-        graph (the default, fastest in docs/symbolic.md's measurements), breadth-first in
-        the conflict graph, by index (the hexagonal spiral), or the core's default
-        (``"shared"``, a reversed depth-first walk).
+        obstacle spec right after its positioner): the order whose prefixes leave the
+        fewest distinct constraints on the positioners after them, from the collision
+        masks (the default, 5–30× faster than the others on route planes in
+        docs/symbolic.md), reverse Cuthill–McKee of the conflict graph, breadth-first in
+        it, by index (the hexagonal spiral), or the core's default (``"shared"``, a
+        reversed depth-first walk).
 
     Examples
     --------

@@ -23,6 +23,7 @@ import math
 import os
 import tempfile
 import time
+import warnings
 from collections import defaultdict
 from collections.abc import Sequence
 from functools import cached_property
@@ -753,9 +754,18 @@ def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal):
 def _nodes(progress: dict) -> int:
     """The nodes the manager holds now (the last count when it cannot say)."""
     try:
-        return len(progress["bdd"])
+        return _live_nodes(progress["bdd"])
     except Exception:  # noqa: BLE001 - a manager that ran out of memory may not answer
         return int(progress["nodes"])
+
+
+def _live_nodes(bdd) -> int:
+    """The manager's live nodes, from CUDD's counters (``len(bdd)`` gives the same number by
+    a pass that took 0.14 s at 740,000 nodes, against 8 ms; at 19 positioners that pass was
+    18 % of a synthesis)."""
+    with warnings.catch_warnings():     # dd warns, each call, that a key's unit changed
+        warnings.simplefilter("ignore", UserWarning)
+        return int(bdd.statistics(exact_node_count=True)["n_nodes"])
 
 
 _NODE_BYTES = 40
@@ -809,7 +819,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         if calls[0] % 16 and now - last[0] < _CHECK_INTERVAL_S:
             return
         last[0] = now
-        nodes = progress["nodes"] = len(bdd)
+        nodes = progress["nodes"] = _live_nodes(bdd)
         if max_nodes is not None and nodes > max_nodes:
             raise NodeLimitError(nodes, max_nodes, where)
 
