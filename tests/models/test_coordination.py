@@ -13,7 +13,8 @@ from assignment.scenarios import fully_assigned
 from models import FocalPlane, Targets, clearance, hex_focal_plane
 from models.automata import one_phase_abstraction, positioner_automaton, sweep_samples
 from models.collisions import collision_mask, collision_spec, obstacle_spec
-from models.coordination import Schedule, coordination_supervisor, replay
+from models.coordination import FINE_SWEEP_DIVISOR, Schedule, coordination_supervisor, replay
+from models.plans import replay_plan
 from models.segments import segment_distance
 from supervisor import (
     Automaton,
@@ -390,3 +391,27 @@ def test_reduced_component_supervisors_control_the_same_closed_loop(n, seed):
         plants = [result.automata[i].automaton for i in c.positioners]
         small = supreduce(plants, c.supervisor)
         assert language_equal(sync(*plants, small), c.supervisor)
+
+
+def test_a_pair_blocked_only_by_the_sweep_sampling_is_sampled_finer():
+    # two neighbours of a fully assigned 37-positioner plane (seed 0, positioners 7 and 8)
+    # whose targets are 1.12 mm apart: at the default sampling (half the safety margin)
+    # a sweep's padding makes the pair touch near its targets, finer it has a coordination
+    plane = FocalPlane([[-25.0, 43.30127018922193], [0.0, 43.30127018922193]])
+    field = Targets([[-18.850434772292225, 36.33003438849519],
+                     [-18.42284444510778, 46.04589330155737]])
+    a = Assignment.from_pairs(plane, field, [(0, 0), (1, 1)])
+    coarse = [positioner_automaton(plane, i, a.poses[i], 15.0, "routes") for i in (0, 1)]
+    mask = collision_mask(*coarse)
+    assert supcon([p.automaton for p in coarse], [], exclusions=[(0, 1, mask)]).n_states == 0
+    result = coordination_supervisor(plane, a, model="routes")
+    assert result.status == "ok" and result.blocking_pairs == []
+    fine = plane.spec.safety_mm / FINE_SWEEP_DIVISOR
+    p, q = (result.automata[i] for i in (0, 1))
+    assert p.step_mm == q.step_mm == fine
+    allowed = ~result.collision_masks[(0, 1)]        # still conservative, by exact capsules
+    assert exact_state_clearance(plane, p, q)[allowed].min() >= \
+        2 * plane.spec.safety_mm
+    assert replay(plane, result.schedule()).collisions == []
+    timed = result.plan()
+    assert replay_plan(plane, timed, a.poses).collisions == []
