@@ -211,7 +211,7 @@ def width_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),
                 if key not in grown or entry < grown[key]:
                     grown[key] = entry
         layer = dict(sorted(grown.items(), key=lambda item: item[1])[:beam])
-    (_, _, best), = layer.values() if layer else [(0.0, 0.0, ())]
+    (_, _, best), = layer.values()      # every plant placed: one prefix is left
     return _specs_after(list(best), plants, specs)
 
 
