@@ -309,16 +309,15 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
     target or home pose in collision). ``reuse``: the specs and masks of an earlier call,
     kept for what does not touch the ``changed`` positioners (an earlier call that gave
     no reason)."""
+    fresh = set(automata) if reuse is None else set(changed)
     reasons: list[str] = []
     obstacle_specs: dict[int, Automaton] = {}
     pair_masks: dict[tuple[int, int], np.ndarray] = {}
     if reuse is not None:
-        obstacle_specs = {i: spec for i, spec in reuse[0].items() if i not in changed}
-        pair_masks = {pair: mask for pair, mask in reuse[1].items()
-                      if not set(pair) & set(changed)}
-    for i, a in automata.items():
-        if reuse is not None and i not in changed:
-            continue
+        obstacle_specs = {i: spec for i, spec in reuse[0].items() if i not in fresh}
+        pair_masks = {pair: mask for pair, mask in reuse[1].items() if not set(pair) & fresh}
+    for i in sorted(fresh):
+        a = automata[i]
         static = [j for j in focal_plane.neighbours_of(i).tolist() if not is_assigned[j]]
         if not static:
             continue
@@ -333,8 +332,7 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
         if blocked.any():
             obstacle_specs[i] = obstacle_spec(focal_plane, i, a, static, still_poses)
     for i, j in focal_plane.neighbours.tolist():
-        if not (is_assigned[i] and is_assigned[j]) or (
-                reuse is not None and not {i, j} & set(changed)):
+        if not (is_assigned[i] and is_assigned[j] and {i, j} & fresh):
             continue
         mask = collision_mask(automata[i], automata[j])
         if not mask.any():

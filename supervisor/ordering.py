@@ -236,16 +236,9 @@ class _PrefixCost:
         self.n = n
         self.labels: list[dict[int, np.ndarray]] = [{} for _ in range(n)]
         every = [np.arange(a.n_states) for a in plants]
-        for k, l, forbidden in exclusions:
-            k, l = int(k), int(l)
-            if forbidden is None:
-                rows, cols = every[k], every[l]
-            else:
-                matrix = np.asarray(forbidden, dtype=bool)
-                rows = np.unique(matrix, axis=0, return_inverse=True)[1].reshape(-1)
-                cols = np.unique(matrix.T, axis=0, return_inverse=True)[1].reshape(-1)
-            self._join(k, l, rows)
-            self._join(l, k, cols)
+        for u, v, rows in _each_side(exclusions):
+            self._join(u, v, every[u] if rows is None else
+                       np.unique(rows, axis=0, return_inverse=True)[1].reshape(-1))
         for ks in _owners(plants).values():
             for k in ks:
                 for l in ks:
@@ -301,12 +294,9 @@ def state_codes(components: Sequence[Automaton],
     [[1, 0, 2], [0, 1, 2]]
     """
     rows: list[list[np.ndarray]] = [[] for _ in components]
-    for k, l, forbidden in exclusions:
-        if forbidden is None:
-            continue
-        matrix = np.asarray(forbidden, dtype=bool)
-        rows[int(k)].append(matrix)
-        rows[int(l)].append(matrix.T)
+    for u, _, matrix in _each_side(exclusions):
+        if matrix is not None:
+            rows[u].append(matrix)
     codes = []
     for a, mine in zip(components, rows):
         if not mine:
@@ -316,6 +306,15 @@ def state_codes(components: Sequence[Automaton],
         by_rows = np.lexsort(keys.T[::-1])       # first column most significant; stable
         codes.append(np.argsort(by_rows))
     return codes
+
+
+def _each_side(exclusions: Sequence[tuple[int, int, Any]]):
+    """Each exclusion seen from both of its components: ``(u, v, rows)``, ``rows`` its matrix
+    with ``u``'s states as rows (None for an exclusion without a matrix)."""
+    for k, l, forbidden in exclusions:
+        matrix = None if forbidden is None else np.asarray(forbidden, dtype=bool)
+        yield int(k), int(l), matrix
+        yield int(l), int(k), None if matrix is None else matrix.T
 
 
 def component_order(plants: Sequence[Automaton], specs: Sequence[Automaton] = (),

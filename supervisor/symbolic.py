@@ -142,8 +142,9 @@ class _Encoding:
     def assignment(self, state) -> dict:
         """The current bits of a tuple of component states (``{k: s}`` or a sequence)."""
         pairs = state.items() if isinstance(state, dict) else enumerate(state)
-        return {name: bool((int(self.code[k][s]) >> (self.bits[k] - 1 - b)) & 1)
-                for k, s in pairs for b, name in enumerate(self.x[k])}
+        codes = ((k, int(self.code[k][s])) for k, s in pairs)
+        return {name: bool((c >> (self.bits[k] - 1 - b)) & 1)
+                for k, c in codes for b, name in enumerate(self.x[k])}
 
     def decode(self, assignment: dict) -> tuple[int, ...]:
         """The tuple of component states of an assignment to the current bits."""
