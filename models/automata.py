@@ -152,6 +152,46 @@ class PositionerAutomaton:
             array.setflags(write=False)
         return out
 
+    def finer_capsules(self, index: np.ndarray, subdivide: int
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """What the capsules ``index`` of :attr:`region_capsules` become with every sweep
+        sampled ``subdivide`` times finer (an odd number): a sweep's capsule at sample ``k``
+        stands for the arm at the ``subdivide`` fine samples nearest to ``k`` (clipped at the
+        sweep's ends), each padded by half a fine step; a waypoint's capsule stays as it is.
+
+        Returns ``(segments, radii)`` of shapes ``(len(index), subdivide, 2, 2)`` and
+        ``(len(index),)``. Each fine capsule lies inside the coarse one it comes from (its
+        arm is at most ``(subdivide // 2) / subdivide`` of a step from the coarse sample's,
+        and its padding is ``1 / (2 subdivide)`` of a step: together at most half a step,
+        the coarse padding), so two fine capsules meet only where their coarse ones do.
+        """
+        if subdivide < 1 or subdivide % 2 == 0:
+            raise ValueError(f"subdivide must be an odd positive number, got {subdivide}")
+        index = np.asarray(index, dtype=np.int64)
+        _, radius, labels = self.region_capsules
+        arms = np.asarray(self.spec.colliding_arms)
+        sample_labels = labels[::arms.size]
+        first = np.searchsorted(sample_labels, np.arange(self.n_regions))
+        steps = np.bincount(sample_labels, minlength=self.n_regions) - 1   # 0 at a waypoint
+        region = labels[index]
+        k = index // arms.size - first[region]
+        w = self.waypoints.shape[0]
+        joined = self.segments if self.segments.size else np.zeros((1, 2), dtype=np.int64)
+        ends = np.where(region[:, None] < w, region[:, None],
+                        joined[np.maximum(region - w, 0)])
+        start, end = self.waypoints[ends[:, 0]], self.waypoints[ends[:, 1]]
+        half = subdivide // 2
+        fine = k[:, None] * subdivide + np.arange(-half, half + 1)[None, :]
+        span = np.maximum(steps[region], 1)[:, None] * subdivide
+        t = np.clip(fine, 0, span) / span
+        poses = start[:, None] + t[..., None] * (end - start)[:, None]
+        segments = arm_segments(self.spec, self.center_mm, poses[..., 0], poses[..., 1])
+        arm = np.broadcast_to(arms[index % arms.size][:, None], t.shape)
+        segments = np.take_along_axis(segments, arm[..., None, None, None], axis=2)[:, :, 0]
+        swept = region >= w
+        fine_radius = radius[index] - swept * (self.step_mm / 2) * (1 - 1 / subdivide)
+        return np.ascontiguousarray(segments), fine_radius
+
     @cached_property
     def twin(self) -> np.ndarray | None:
         """For each moving state, the moving state that undoes it: from its end back to its

@@ -5,7 +5,9 @@ moving state occupies its swept region), its transitions the product transitions
 inside. An obstacle specification restricts one positioner to the states clear of static
 neighbours (unassigned positioners at home). Collision tests run on the cached region capsules
 of :class:`~models.automata.PositionerAutomaton`: a shapely STRtree of the capsules' centre
-lines proposes the pairs within reach, the exact segment distance decides.
+lines proposes the pairs within reach, the exact segment distance decides. The region pairs
+found touching with a sweep among them are decided again with the sweeps sampled
+:data:`REFINE_SWEEPS` times finer (two levels: the fine cost only where the coarse test hits).
 """
 
 from __future__ import annotations
@@ -19,11 +21,19 @@ from models.geometry import arm_segments, capsule_hull
 from models.segments import segment_distance
 from supervisor import Automaton, sync
 
-__all__ = ["collision_mask", "collision_spec", "obstacle_mask", "obstacle_spec"]
+__all__ = ["REFINE_SWEEPS", "collision_mask", "collision_spec", "obstacle_mask", "obstacle_spec"]
 
 
 _CHUNK = 1 << 16
 """Candidate capsule pairs measured at once (bounds the memory of a mask)."""
+REFINE_SWEEPS = 5
+"""A sweep's capsules are padded by half its sample step (0.125 mm at the automata's default
+step, half the safety margin), so the coarse test finds arms touching up to a step beyond the
+margin. Region pairs it finds touching with a sweep among them are decided again as with their
+sweeps sampled this many times finer (padding 0.025 mm at the default; odd, so that each fine
+capsule lies inside a coarse one). On a fully assigned 37-positioner plane the
+coarse padding alone blocked two positioners whose targets are 1.12 mm apart (the collision
+threshold is 1.0 mm)."""
 
 
 def _groups(capsules, arms_per_sample: int):
@@ -74,19 +84,19 @@ def _near_pairs(seg_a, reach_a, seg_b, reach_b):
     return np.concatenate(out_a), np.concatenate(out_b), np.concatenate(out_gap)
 
 
-def _region_hits(capsules_a, capsules_b, arms_per_sample: int) -> np.ndarray:
+def _region_hits(capsules_a, capsules_b, arms_per_sample: int,
+                 shape: tuple[int, int]) -> np.ndarray:
     """Boolean matrix: region r of A meets region s of B (some capsule of r is closer to some
     capsule of s than their radii add up to).
 
     ``capsules_*`` are ``(segments, radii, labels)``. Coarse first: each region's capsules of
     one arm are bounded by one capsule; bounding capsules apart clear the whole group pair, and
     middle capsules that meet decide it as a hit. Only the group pairs left in between have
-    their capsules compared pair by pair — the same answer as comparing every pair.
+    their capsules compared pair by pair — the same answer as comparing every pair. ``shape``:
+    the matrix's, at least one more than the largest labels.
     """
     (seg_a, rad_a, label_a), (seg_b, rad_b, label_b) = capsules_a, capsules_b
-    n_a = int(label_a.max()) + 1 if label_a.size else 0
-    n_b = int(label_b.max()) + 1 if label_b.size else 0
-    hits = np.zeros((n_a, n_b), dtype=bool)
+    hits = np.zeros(shape, dtype=bool)
     if not (seg_a.size and seg_b.size):
         return hits
     order_a, offsets_a, mid_a, mid_rad_a, grown_a, region_a = _groups(capsules_a,
@@ -125,11 +135,92 @@ def _expand(ga, gb, order_a, offsets_a, order_b, offsets_b):
         begin = stop
 
 
+def _subset(capsules, regions: np.ndarray):
+    """The capsules of ``regions`` (their indices into ``capsules``)."""
+    return np.flatnonzero(np.isin(capsules[2], regions))
+
+
+def _shrunk(automaton: PositionerAutomaton, regions: np.ndarray):
+    """The capsules of ``regions`` with sweeps padded as at :data:`REFINE_SWEEPS` times finer
+    sampling: the coarse samples are fine samples, so these capsules meeting is a fine hit."""
+    segments, radius, labels = automaton.region_capsules
+    keep = _subset(automaton.region_capsules, regions)
+    swept = labels[keep] >= automaton.waypoints.shape[0]
+    pad = automaton.step_mm / 2 * (1 - 1 / REFINE_SWEEPS)
+    return segments[keep], radius[keep] - swept * pad, labels[keep]
+
+
+def _fine_pairs_meet(fine_a, fine_b) -> np.ndarray:
+    """For capsule pairs given by their fine capsules (``(segments (P, m, 2, 2), radii
+    (P,))`` each side), whether any fine capsule of one meets any of the other."""
+    (seg_a, rad_a), (seg_b, rad_b) = fine_a, fine_b
+    out = np.zeros(rad_a.size, dtype=bool)
+    size = max(1, _CHUNK // (seg_a.shape[1] * seg_b.shape[1]))
+    for begin in range(0, rad_a.size, size):
+        a, b = seg_a[begin:begin + size, :, None], seg_b[begin:begin + size, None, :]
+        gap = segment_distance(a[..., 0, :], a[..., 1, :], b[..., 0, :], b[..., 1, :])
+        reach = (rad_a[begin:begin + size] + rad_b[begin:begin + size])[:, None, None]
+        out[begin:begin + size] = (gap < reach).any(axis=(1, 2))
+    return out
+
+
+def _refined(hits: np.ndarray, automaton_a: PositionerAutomaton,
+             automaton_b: PositionerAutomaton | None, static_capsules=None) -> np.ndarray:
+    """``hits`` (regions of A by regions of B, or by the static capsules' labels when
+    ``automaton_b`` is None) decided as with every sweep sampled :data:`REFINE_SWEEPS` times
+    finer, at about the coarse cost.
+
+    Only hits with a sweep among them can change. Those whose coarse samples meet at the fine
+    padding stay (coarse samples are fine samples). For the rest, every coarse capsule pair
+    that meets is replaced by the fine capsules it contains
+    (:meth:`~models.automata.PositionerAutomaton.finer_capsules`): fine capsules meet only
+    inside coarse ones that do, so this is the fine test's answer."""
+    r, s = _doubtful(hits, automaton_a, automaton_b, static_capsules)
+    if r.size == 0:
+        return hits
+    coarse_b = static_capsules if automaton_b is None else automaton_b.region_capsules
+    (seg_a, rad_a, label_a), (seg_b, rad_b, label_b) = automaton_a.region_capsules, coarse_b
+    pick_a = _subset(automaton_a.region_capsules, np.unique(r))
+    pick_b = _subset(coarse_b, np.unique(s))
+    ca, cb, _ = _near_pairs(seg_a[pick_a], rad_a[pick_a], seg_b[pick_b], rad_b[pick_b])
+    ca, cb = pick_a[ca], pick_b[cb]
+    out = hits.copy()
+    out[r, s] = False
+    keep = hits & ~out          # the doubtful region pairs
+    keep = keep[label_a[ca], label_b[cb]]
+    ca, cb = ca[keep], cb[keep]
+    fine_b = ((seg_b[cb][:, None], rad_b[cb]) if automaton_b is None
+              else automaton_b.finer_capsules(cb, REFINE_SWEEPS))
+    meet = _fine_pairs_meet(automaton_a.finer_capsules(ca, REFINE_SWEEPS), fine_b)
+    out[label_a[ca[meet]], label_b[cb[meet]]] = True
+    return out
+
+
+def _doubtful(hits: np.ndarray, automaton_a: PositionerAutomaton,
+              automaton_b: PositionerAutomaton | None, static_capsules):
+    """The region pairs of ``hits`` with a sweep among them whose coarse samples do not meet
+    at the fine padding (``(rows, columns)``): only they may be cleared finer."""
+    swept = np.arange(hits.shape[0]) >= automaton_a.waypoints.shape[0]
+    swept_b = (np.zeros(hits.shape[1], dtype=bool) if automaton_b is None
+               else np.arange(hits.shape[1]) >= automaton_b.waypoints.shape[0])
+    r, s = np.nonzero(hits & (swept[:, None] | swept_b[None, :]))
+    if r.size == 0:
+        return r, s
+    core_b = static_capsules if automaton_b is None else _shrunk(automaton_b, np.unique(s))
+    core = _region_hits(_shrunk(automaton_a, np.unique(r)), core_b,
+                        len(automaton_a.spec.colliding_arms), hits.shape)
+    doubtful = ~core[r, s]
+    return r[doubtful], s[doubtful]
+
+
 def collision_mask(automaton_i: PositionerAutomaton, automaton_j: PositionerAutomaton
                    ) -> np.ndarray:
-    """``(n_i, n_j)`` boolean matrix: state s of i and state t of j collide."""
+    """``(n_i, n_j)`` boolean matrix: state s of i and state t of j collide (the regions'
+    capsules meet at the automata's sampling and, for a sweep, at the finer one too)."""
+    shape = (automaton_i.n_regions, automaton_j.n_regions)
     hits = _region_hits(automaton_i.region_capsules, automaton_j.region_capsules,
-                        len(automaton_i.spec.colliding_arms))
+                        len(automaton_i.spec.colliding_arms), shape)
+    hits = _refined(hits, automaton_i, automaton_j)
     return hits[np.ix_(automaton_i.state_region, automaton_j.state_region)]
 
 
@@ -173,9 +264,9 @@ def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
     static_capsules = (np.ascontiguousarray(segments[:, arms].reshape(-1, 2, 2)),
                        np.tile(radius[arms], static.size), np.zeros(static.size * len(arms),
                                                                     np.int64))
-    hits = _region_hits(automaton_i.region_capsules, static_capsules, len(arms))
-    blocked = np.zeros(automaton_i.n_regions, dtype=bool)
-    blocked[:hits.shape[0]] = hits.any(axis=1)
+    hits = _region_hits(automaton_i.region_capsules, static_capsules, len(arms),
+                        (automaton_i.n_regions, 1))
+    blocked = np.asarray(_refined(hits, automaton_i, None, static_capsules).any(axis=1))
     return blocked[automaton_i.state_region]
 
 

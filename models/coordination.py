@@ -30,14 +30,6 @@ from supervisor.ordering import ORDERS
 from supervisor.problem import SynthesisProblem
 from supervisor.reachability import shortest_accepted_string
 
-FINE_SWEEP_DIVISOR = 5
-"""Where pairs block, their positioners' sweeps are sampled again so that no arm point moves
-more than ``safety_mm / FINE_SWEEP_DIVISOR`` between samples (the automata's default is
-``safety_mm / 2``). A sweep's capsules are padded by half a sample step, so two arms count
-as touching 0.125 mm (PAPER) further apart than the margin at the default, 0.05 mm at the
-finer one: on fully assigned 37-positioner planes, targets 1.12 mm apart (the threshold is
-1.0 mm) blocked their pair at the default and not at the finer step."""
-
 __all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "Schedule",
            "coordination_supervisor", "replay"]
 
@@ -251,10 +243,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     started = time.perf_counter()
     assigned = np.flatnonzero(assignment.target_of >= 0).tolist()
 
-    def build(i: int, step_mm: float | None = None) -> PositionerAutomaton:
+    def build(i: int) -> PositionerAutomaton:
         a = positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg, model,
-                                 step_mm=step_mm, routes=_routes_of(routes, i, focal_plane,
-                                                                    assignment.poses[i]))
+                                 routes=_routes_of(routes, i, focal_plane, assignment.poses[i]))
         _ = a.region_parts  # build (and cache) the geometry here: timings split cleanly
         return a
 
@@ -268,15 +259,6 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     blocking: list[tuple[int, int]] = []
     if not reasons and pair_check:
         blocking = _blocking_pairs(automata, pair_masks, obstacle_specs)
-        if blocking:    # sampled finer, the sweeps of a pair may leave it room
-            finer = {i for pair in blocking for i in pair}
-            fine_step = focal_plane.spec.safety_mm / FINE_SWEEP_DIVISOR
-            automata.update({i: build(i, fine_step) for i in sorted(finer)})
-            reasons, obstacle_specs, pair_masks = _specifications(
-                focal_plane, automata, is_assigned, still_poses,
-                reuse=(obstacle_specs, pair_masks), changed=finer)
-            blocking = [] if reasons else _blocking_pairs(automata, pair_masks,
-                                                          obstacle_specs, among=finer)
         reasons += [f"positioners {i} and {j} block each other (their pair has no complete "
                     "coordination)" for i, j in blocking]
     components: list[ComponentResult] = []
@@ -303,20 +285,14 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
 
 
 def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutomaton],
-                    is_assigned: np.ndarray, still_poses, reuse=None, changed=()):
+                    is_assigned: np.ndarray, still_poses):
     """The obstacle specs (static neighbours) and pair masks (assigned neighbours) of the
     positioners' automata, with the reasons the plane is empty before any synthesis (a
-    target or home pose in collision). ``reuse``: the specs and masks of an earlier call,
-    kept for what does not touch the ``changed`` positioners (an earlier call that gave
-    no reason)."""
-    fresh = set(automata) if reuse is None else set(changed)
+    target or home pose in collision)."""
     reasons: list[str] = []
     obstacle_specs: dict[int, Automaton] = {}
     pair_masks: dict[tuple[int, int], np.ndarray] = {}
-    if reuse is not None:
-        obstacle_specs = {i: spec for i, spec in reuse[0].items() if i not in fresh}
-        pair_masks = {pair: mask for pair, mask in reuse[1].items() if not set(pair) & fresh}
-    for i in sorted(fresh):
+    for i in sorted(automata):
         a = automata[i]
         static = [j for j in focal_plane.neighbours_of(i).tolist() if not is_assigned[j]]
         if not static:
@@ -332,7 +308,7 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
         if blocked.any():
             obstacle_specs[i] = obstacle_spec(focal_plane, i, a, static, still_poses)
     for i, j in focal_plane.neighbours.tolist():
-        if not (is_assigned[i] and is_assigned[j] and {i, j} & fresh):
+        if not (is_assigned[i] and is_assigned[j]):
             continue
         mask = collision_mask(automata[i], automata[j])
         if not mask.any():
@@ -412,15 +388,11 @@ def _routes_of(routes, i: int, focal_plane: FocalPlane, target):
     return routes.get(i)
 
 
-def _blocking_pairs(automata, pair_masks, obstacle_specs, among=None
-                    ) -> list[tuple[int, int]]:
+def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[tuple[int, int]]:
     """The conflicting pairs whose own supervisor is empty (a necessary condition of a
-    complete coordination of the plane: every pair must have one); only the pairs with a
-    positioner of ``among`` when given."""
+    complete coordination of the plane: every pair must have one)."""
     blocking = []
     for (i, j), mask in pair_masks.items():
-        if among is not None and not {i, j} & set(among):
-            continue
         specs = [obstacle_specs[k] for k in (i, j) if k in obstacle_specs]
         sup = supcon([automata[i].automaton, automata[j].automaton], specs,
                      exclusions=[(0, 1, mask)])

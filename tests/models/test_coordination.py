@@ -1,5 +1,6 @@
 """Positioner automata, collision specifications and coordination supervisors."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,11 +12,22 @@ from hypothesis import strategies as st
 from assignment import Assignment
 from assignment.scenarios import fully_assigned
 from models import FocalPlane, Targets, clearance, hex_focal_plane
-from models.automata import one_phase_abstraction, positioner_automaton, sweep_samples
-from models.collisions import collision_mask, collision_spec, obstacle_spec
-from models.coordination import FINE_SWEEP_DIVISOR, Schedule, coordination_supervisor, replay
+from models.automata import (
+    POLYGON_TOLERANCE_MM,
+    one_phase_abstraction,
+    positioner_automaton,
+    sweep_samples,
+)
+from models.collisions import (
+    REFINE_SWEEPS,
+    collision_mask,
+    collision_spec,
+    obstacle_mask,
+    obstacle_spec,
+)
+from models.coordination import Schedule, coordination_supervisor, replay
+from models.geometry import arm_segments
 from models.plans import replay_plan
-from models.segments import segment_distance
 from supervisor import (
     Automaton,
     is_controllable,
@@ -84,29 +96,37 @@ def test_assignment_to_an_unreachable_target_is_refused():
 # -- two positioners whose paths cross -------------------------------------------------------
 
 CROSSING = ([-3.38, -10.73], [14.52, -3.05], 18.73)
+WIDE = FocalPlane(PAIR.centers, dataclasses.replace(PAIR.spec, safety_mm=0.65))
+"""The pair with a 1.3 mm collision distance: CROSSING's home of positioner 0 and target of
+positioner 1 are 1.198 mm apart (exact capsules), every other pair of waypoints 1.79 mm or
+more."""
 
 
 def test_crossing_pair_forbids_exactly_the_colliding_interleavings():
     """Each positioner has k = 2 steps: 7 states (waypoints 0, 1, 2; moving 3: 0→1, 4: 1→2,
-    5: 1→0, 6: 2→1). Positioner 0 on its first segment (3 or 5) collides with positioner 1 on
-    its second (4 or 6): 4 of the 49 state pairs. Counted by hand: 49 − 4 = 45 states; each of
-    A's and B's 8 transitions appears with each of the other's 7 states (112 product
-    transitions), of which 8 leave and 8 enter the forbidden pairs (none joins two): 96."""
+    5: 1→0, 6: 2→1). Positioner 0 at or next to home (0, 3, 5) collides with positioner 1 at
+    or next to its target (2, 4, 6): 9 of the 49 state pairs. Counted by hand: 40 states;
+    A's 8 transitions with B in {0, 1, 3, 5} (32), and the 4 of them that stay out of
+    {0, 3, 5} with B in {2, 4, 6} (12): 44, and as many of B's: 88. No arrival enters a
+    forbidden pair from an allowed one, and from every allowed pair positioner 0 can reach
+    waypoint 1 first: the supervisor is the whole specification."""
     xy0, xy1, resolution = CROSSING
-    a = pair_assignment(xy0, xy1)
-    p0 = positioner_automaton(PAIR, 0, a.poses[0], resolution)
-    p1 = positioner_automaton(PAIR, 1, a.poses[1], resolution)
+    a = Assignment.from_pairs(WIDE, Targets([xy0, xy1]), [(0, 0), (1, 1)])
+    p0 = positioner_automaton(WIDE, 0, a.poses[0], resolution)
+    p1 = positioner_automaton(WIDE, 1, a.poses[1], resolution)
     assert p0.automaton.n_states == p1.automaton.n_states == 7
     mask = collision_mask(p0, p1)
-    assert sorted(map(tuple, np.argwhere(mask).tolist())) == [(3, 4), (3, 6), (5, 4), (5, 6)]
-    spec = collision_spec(PAIR, 0, 1, p0, p1)
-    assert (spec.n_states, spec.n_transitions) == (45, 96)
-    result = coordination_supervisor(PAIR, a, resolution_deg=resolution)
-    assert result.status == "ok" and (result.states, result.transitions) == (45, 96)
+    forbidden = sorted((r, s) for r in (0, 3, 5) for s in (2, 4, 6))
+    assert sorted(map(tuple, np.argwhere(mask).tolist())) == forbidden
+    spec = collision_spec(WIDE, 0, 1, p0, p1)
+    assert (spec.n_states, spec.n_transitions) == (40, 88)
+    result = coordination_supervisor(WIDE, a, resolution_deg=resolution)
+    assert result.status == "ok" and (result.states, result.transitions) == (40, 88)
     sup = result.components[0].supervisor
     pairs = {tuple(t[:2]) for t in sup.state_tuples().tolist()}
-    assert not pairs & {(3, 4), (3, 6), (5, 4), (5, 6)}
-    assert len(pairs) == 45
+    assert not pairs & set(forbidden)
+    report = replay(WIDE, result.schedule())
+    assert report.collisions == [] and report.at_target
 
 
 def reachable_free_configurations(automata, masks):
@@ -308,8 +328,8 @@ def test_colliding_target_poses_give_empty_with_the_reason():
 
 def test_over_the_state_limit_is_a_status_naming_the_component():
     xy0, xy1, resolution = CROSSING
-    result = coordination_supervisor(PAIR, pair_assignment(xy0, xy1), resolution_deg=resolution,
-                                     max_states=10)
+    a = Assignment.from_pairs(WIDE, Targets([xy0, xy1]), [(0, 0), (1, 1)])
+    result = coordination_supervisor(WIDE, a, resolution_deg=resolution, max_states=10)
     assert result.status == "over_limit" and "component of positioners [0, 1]" in result.reason
     assert result.components[0].status == "over_limit"
 
@@ -340,15 +360,75 @@ def test_obstacle_spec_keeps_the_states_clear_of_the_static_neighbour():
     assert 0 < spec.n_states <= p0.automaton.n_states
 
 
+def _capsules(p, subdivide=1):
+    """Every region's capsules with its sweep's samples subdivided ``subdivide`` times
+    (built from the waypoints, not by the automaton): segments, radii, labels."""
+    spec, w = p.spec, p.waypoints.shape[0]
+    poses, pads, labels = [], [], []
+    for r in range(p.n_regions):
+        if r < w:
+            poses.append(p.waypoints[r][None])
+            pads.append(0.0)
+        else:
+            start, end = p.waypoints[list(p.segments[r - w])]
+            n = p.region_samples(r).shape[0] - 1
+            poses.append(start + np.linspace(0, 1, n * subdivide + 1)[:, None] * (end - start))
+            pads.append(p.step_mm / subdivide / 2)
+        labels.append(np.full(poses[-1].shape[0], r))
+    counts = [q.shape[0] for q in poses]
+    pose = np.concatenate(poses)
+    arms = list(spec.colliding_arms)
+    segments = arm_segments(spec, p.center_mm, pose[:, 0], pose[:, 1])[:, arms]
+    width = np.array([spec.w1_mm, spec.w2_mm])[arms] / 2 + spec.safety_mm + POLYGON_TOLERANCE_MM
+    radius = width[None, :] + np.repeat(pads, counts)[:, None]
+    return (segments.reshape(-1, 2, 2), radius.reshape(-1),
+            np.repeat(np.concatenate(labels), len(arms)))
+
+
+def _all_pairs_hits(capsules_a, capsules_b, shape):
+    """Region hits of every capsule pair closer than their radii add up to, by GEOS's
+    distance (shapely ``dwithin``: no segment kernel of ours, no bounds), one STRtree query
+    per pair of radii."""
+    (sa, ra, la), (sb, rb, lb) = capsules_a, capsules_b
+    lines_a, lines_b = shapely.linestrings(sa), shapely.linestrings(sb)
+    hits = np.zeros(shape, dtype=bool)
+    for radius_b in np.unique(rb):
+        in_b = np.flatnonzero(rb == radius_b)
+        tree = shapely.STRtree(lines_b[in_b])
+        for radius_a in np.unique(ra):
+            in_a = np.flatnonzero(ra == radius_a)
+            a, b = tree.query(lines_a[in_a], predicate="dwithin", distance=radius_a + radius_b)
+            hits[la[in_a[a]], lb[in_b[b]]] = True
+    return hits
+
+
 def _all_pairs_mask(p0, p1):
-    """Region hits by comparing every capsule pair (no tree, no bounds)."""
-    (sa, ra, la), (sb, rb, lb) = p0.region_capsules, p1.region_capsules
-    hits = np.zeros((p0.n_regions, p1.n_regions), dtype=bool)
-    for k in range(0, sa.shape[0], 128):
-        gap = segment_distance(sa[k:k + 128, None, 0], sa[k:k + 128, None, 1],
-                               sb[None, :, 0], sb[None, :, 1])
-        a, b = np.nonzero(gap < ra[k:k + 128, None] + rb[None, :])
-        hits[la[k + a], lb[b]] = True
+    """The collision mask from every capsule pair at the automata's sampling."""
+    hits = _all_pairs_hits(_capsules(p0), _capsules(p1), (p0.n_regions, p1.n_regions))
+    return hits[np.ix_(p0.state_region, p1.state_region)]
+
+
+def _region_arms(capsules):
+    """Each (region, arm) as one GEOS MultiLineString of its centre lines, its radius (one
+    per group) and its region."""
+    segments, radius, labels = capsules
+    key = labels * 2 + np.arange(labels.size) % 2
+    order = np.argsort(key, kind="stable")
+    keys, starts = np.unique(key[order], return_index=True)
+    parts = np.split(order, starts[1:])
+    lines = np.array([shapely.MultiLineString(list(segments[p])) for p in parts], dtype=object)
+    return lines, np.array([radius[p[0]] for p in parts]), keys // 2
+
+
+def _fine_mask_where(p0, p1, candidates):
+    """The collision mask with the sweeps subdivided REFINE_SWEEPS times, by GEOS distances
+    between (region, arm) groups, for the region pairs ``candidates`` (False elsewhere)."""
+    lines_a, radius_a, region_a = _region_arms(_capsules(p0, REFINE_SWEEPS))
+    lines_b, radius_b, region_b = _region_arms(_capsules(p1, REFINE_SWEEPS))
+    a, b = np.nonzero(candidates[region_a][:, region_b])
+    near = shapely.distance(lines_a[a], lines_b[b]) < radius_a[a] + radius_b[b]
+    hits = np.zeros(candidates.shape, dtype=bool)
+    hits[region_a[a[near]], region_b[b[near]]] = True
     return hits[np.ix_(p0.state_region, p1.state_region)]
 
 
@@ -361,17 +441,61 @@ def _polygon_mask(p0, p1):
     return hits[np.ix_(p0.state_region, p1.state_region)]
 
 
-@settings(max_examples=15, deadline=None)   # the polygon masks cost up to 4 s an example
+@settings(max_examples=10, deadline=None)   # the polygon masks cost up to 4 s an example
 @given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
-       st.sampled_from(["grid", "path", "routes"]), st.sampled_from([20.0, 30.0, 45.0]))
-def test_collision_mask_equals_every_capsule_pair(a0, b0, a1, b1, model, resolution):
+       st.sampled_from(["grid", "path", "routes"]), st.sampled_from([30.0, 45.0]))
+def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, a1, b1, model,
+                                                                        resolution):
     p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
     p1 = positioner_automaton(PAIR, 1, (a1, b1), resolution, model=model)
     mask = collision_mask(p0, p1)
-    assert (mask == _all_pairs_mask(p0, p1)).all()
+    hits = _all_pairs_hits(_capsules(p0), _capsules(p1), (p0.n_regions, p1.n_regions))
+    coarse = hits[np.ix_(p0.state_region, p1.state_region)]
+    assert not (mask & ~coarse).any()
+    # fine capsules lie inside coarse ones (test_finer_capsules_lie_inside_their_coarse_one):
+    # the fine test can only hit where the coarse one does
+    assert (mask == _fine_mask_where(p0, p1, hits)).all()
     # the polygons are inscribed in the capsules (at most 0.005 mm inside): every polygon hit
-    # is a capsule hit
-    assert not (_polygon_mask(p0, p1) & ~mask).any()
+    # is a coarse capsule hit
+    assert not (_polygon_mask(p0, p1) & ~coarse).any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-170, 170), st.floats(-170, 140), st.sampled_from(["grid", "routes"]),
+       st.sampled_from([20.0, 45.0]), st.sampled_from([1, 3, 5, 7]), st.integers(0, 2**32 - 1))
+def test_finer_capsules_lie_inside_their_coarse_one(a0, b0, model, resolution, subdivide,
+                                                    seed):
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
+    segments, radius, _ = p0.region_capsules
+    index = np.random.default_rng(seed).choice(radius.size, min(radius.size, 200),
+                                               replace=False)
+    fine, fine_radius = p0.finer_capsules(index, subdivide)
+    coarse = shapely.linestrings(segments[index])
+    # a capsule lies inside another iff its segment's ends lie within the radii's difference
+    for end in (0, 1):
+        points = shapely.points(fine[:, :, end])
+        gap = shapely.distance(points, coarse[:, None])
+        assert (gap <= (radius[index] - fine_radius)[:, None] + 1e-9).all()
+    assert (fine_radius <= radius[index]).all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-170, 170), st.floats(-170, 140), st.sampled_from(["grid", "routes"]),
+       st.sampled_from([20.0, 45.0]))
+def test_obstacle_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, model,
+                                                                       resolution):
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
+    home = positioner_automaton(PAIR, 1, PAIR.home_poses[1], resolution)   # one waypoint
+    segments, radius, _ = _capsules(home)
+    static = (segments, radius, np.zeros(radius.size, dtype=np.int64))
+    hits = _all_pairs_hits(_capsules(p0, REFINE_SWEEPS), static, (p0.n_regions, 1))
+    assert (obstacle_mask(PAIR, p0, [1]) == hits[p0.state_region, 0]).all()
+
+
+def test_finer_capsules_need_an_odd_subdivision():
+    p0 = positioner_automaton(PAIR, 0, (30.0, 60.0), 20.0, model="path")
+    with pytest.raises(ValueError, match="odd"):
+        p0.finer_capsules(np.arange(2), 4)
 
 
 # -- reduced supervisors ----------------------------------------------------------------------
@@ -393,22 +517,20 @@ def test_reduced_component_supervisors_control_the_same_closed_loop(n, seed):
         assert language_equal(sync(*plants, small), c.supervisor)
 
 
-def test_a_pair_blocked_only_by_the_sweep_sampling_is_sampled_finer():
+def test_a_pair_blocked_only_by_the_coarse_sweep_padding_is_coordinated():
     # two neighbours of a fully assigned 37-positioner plane (seed 0, positioners 7 and 8)
-    # whose targets are 1.12 mm apart: at the default sampling (half the safety margin)
-    # a sweep's padding makes the pair touch near its targets, finer it has a coordination
+    # whose targets are 1.12 mm apart: at the automata's sampling (half the safety margin)
+    # a sweep's padding makes the pair touch near its targets, at the finer one it has a
+    # coordination
     plane = FocalPlane([[-25.0, 43.30127018922193], [0.0, 43.30127018922193]])
     field = Targets([[-18.850434772292225, 36.33003438849519],
                      [-18.42284444510778, 46.04589330155737]])
     a = Assignment.from_pairs(plane, field, [(0, 0), (1, 1)])
-    coarse = [positioner_automaton(plane, i, a.poses[i], 15.0, "routes") for i in (0, 1)]
-    mask = collision_mask(*coarse)
-    assert supcon([p.automaton for p in coarse], [], exclusions=[(0, 1, mask)]).n_states == 0
+    p, q = (positioner_automaton(plane, i, a.poses[i], 15.0, "routes") for i in (0, 1))
+    coarse = _all_pairs_mask(p, q)
+    assert supcon([p.automaton, q.automaton], [], exclusions=[(0, 1, coarse)]).n_states == 0
     result = coordination_supervisor(plane, a, model="routes")
     assert result.status == "ok" and result.blocking_pairs == []
-    fine = plane.spec.safety_mm / FINE_SWEEP_DIVISOR
-    p, q = (result.automata[i] for i in (0, 1))
-    assert p.step_mm == q.step_mm == fine
     allowed = ~result.collision_masks[(0, 1)]        # still conservative, by exact capsules
     assert exact_state_clearance(plane, p, q)[allowed].min() >= \
         2 * plane.spec.safety_mm

@@ -5,7 +5,7 @@ from hypothesis import given, settings
 
 from assignment.scenarios import fully_assigned
 from models import hex_focal_plane
-from models.coordination import FINE_SWEEP_DIVISOR, coordination_supervisor, replay
+from models.coordination import coordination_supervisor, replay
 from supervisor import language_equal, modular
 from tests.models.strategies import assigned_planes
 
@@ -108,10 +108,6 @@ def test_the_pair_check_never_changes_the_answer(case):
     plane, a, resolution = case
     checked = coordination_supervisor(plane, a, resolution_deg=resolution)
     full = coordination_supervisor(plane, a, resolution_deg=resolution, pair_check=False)
-    fine = plane.spec.safety_mm / FINE_SWEEP_DIVISOR
-    if any(p.step_mm == fine for p in checked.automata.values()):
-        assert full.status == "empty"   # pairs blocked at the default sampling: so did the plane
-        return
     assert (checked.status, checked.states, checked.transitions) == (
         full.status, full.states, full.transitions)
     if "block each other" in checked.reason:
