@@ -22,6 +22,7 @@ minutes here, with another benchmark on the second core) or ``--sizes 19 --seeds
 from __future__ import annotations
 
 import argparse
+import json
 import platform
 import statistics
 import sys
@@ -88,7 +89,7 @@ def hybrid_row(n, seed) -> dict:
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
     result = simulate(plane, a, t_max=30.0, seed=seed, direction="reverse")
-    return dict(converged=int(np.count_nonzero(result.converged)), n=a.n_assigned,
+    return dict(converged=int(np.count_nonzero(result.converged)), assigned=a.n_assigned,
                 plan_s=result.time_s, collisions=result.collisions)
 
 
@@ -97,6 +98,22 @@ def _hybrid_summary(runs: list[dict], n: int) -> str:
     return (f"{n} positioners: complete in {sum(h['converged'] == h['n'] for h in runs)} of "
             f"{len(runs)}, plan {plan:.2f} s median, collisions "
             f"{sum(h['collisions'] for h in runs)}")
+
+
+def _finished(path: Path | None) -> dict:
+    """The cases a ``--jsonl`` file holds, by ``(n, seed, model)`` (``"hybrid"`` for the
+    reverse planner's row)."""
+    if path is None or not path.exists():
+        return {}
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return {(r["n"], r["seed"], r["model"]): r for r in rows}
+
+
+def _saved(path: Path | None, row: dict) -> dict:
+    if path is not None:
+        with path.open("a") as out:
+            out.write(json.dumps(row, default=lambda value: value.item()) + "\n")
+    return row
 
 
 def main(argv=None) -> int:
@@ -109,6 +126,9 @@ def main(argv=None) -> int:
     parser.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS),
                         help="the positioner models to run (default: all three)")
     parser.add_argument("--markdown", type=Path)
+    parser.add_argument("--jsonl", type=Path,
+                        help="append each finished case here, and skip the cases it holds "
+                             "(a run that stopped resumes)")
     args = parser.parse_args(argv)
     header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
               f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per synthesis")
@@ -116,15 +136,18 @@ def main(argv=None) -> int:
              "ratio | sequential s | replay collisions | reason |",
              "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     print("\n".join(lines), flush=True)
+    done = _finished(args.jsonl)
     rows, hybrid = [], []
     for n in args.sizes:
         for seed in range(args.seeds):
-            h = hybrid_row(n, seed)
-            hybrid.append(dict(n_pos=n, seed=seed, **h))
+            h = done.get((n, seed, "hybrid")) or _saved(args.jsonl, dict(
+                n=n, seed=seed, model="hybrid", **hybrid_row(n, seed)))
+            hybrid.append(h)
             for model in args.models:
-                r = run_case(n, seed, model, args.resolution, args.budget)
-                rows.append(dict(n=n, seed=seed, model=model, **r, hybrid_complete=(
-                    h["converged"] == h["n"])))
+                r = done.get((n, seed, model)) or _saved(args.jsonl, dict(
+                    n=n, seed=seed, model=model,
+                    **run_case(n, seed, model, args.resolution, args.budget)))
+                rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
                 cells = [f"{r[k]:.2f}" if k in r else "—" for k in
                          ("duration", "bound", "ratio", "sequential")]
                 lines.append(f"| {n} | {seed} | {model} | {r['status']} | "
@@ -150,7 +173,7 @@ def main(argv=None) -> int:
                          f"{sum(r['status'] == 'ok' for r in complete)} of {len(complete)} |")
     lines.append("")
     lines.append("Reverse hybrid planner on the same planes: "
-                 + "; ".join(_hybrid_summary([h for h in hybrid if h["n_pos"] == n], n)
+                 + "; ".join(_hybrid_summary([h for h in hybrid if h["n"] == n], n)
                              for n in args.sizes))
     print("\n".join(lines[-(len(args.sizes) * len(args.models) + 4):]))
     if args.markdown:
