@@ -38,15 +38,13 @@ from models.focal_plane import FocalPlane
 from models.geometry import _QUAD_SEGS, PositionerSpec, arm_segments, capsule_hull
 from supervisor import Automaton
 
-__all__ = ["MODELS", "POLYGON_TOLERANCE_MM", "PositionerAutomaton", "default_routes",
+__all__ = ["MODELS", "PositionerAutomaton", "default_routes",
            "one_phase_abstraction", "outside_limits", "positioner_automaton",
            "sweep_samples"]
 
 MODELS = ("path", "grid", "routes")
 _SAME_POSE_DEG = 1e-9
 """Two waypoints closer than this (in both joints) are the same pose."""
-POLYGON_TOLERANCE_MM = 0.01
-"""Extra buffer on every collision region: covers the capsule polygons' inscribed arcs."""
 
 
 def max_displacement_mm(spec: PositionerSpec, delta_deg) -> float:
@@ -127,15 +125,16 @@ class PositionerAutomaton:
         an ``(m, 2, 2)`` array of arm centre lines, their radii and their region labels.
 
         A waypoint region is its arms; a sweep is the arms at every sample of the move. Arms
-        are buffered by the safety margin plus :data:`POLYGON_TOLERANCE_MM`, and sweep
-        samples by half a sample step more, so their union covers every pose between
-        samples. Two regions of neighbours intersect (some capsule of one meets some capsule
-        of the other) when their arms may come closer than ``2 * safety_mm`` — conservative
-        by at most a sample step plus the tolerances.
+        are buffered by the safety margin, and sweep samples by half a sample step more, so
+        their union covers every pose between samples. Two regions of neighbours intersect
+        (some capsule of one meets some capsule of the other) when their arms may come
+        closer than ``2 * safety_mm`` — exactly for two waypoints (the capsules are the arms:
+        the test is :func:`models.geometry.collides`'s), conservative by at most a sample
+        step for sweeps.
         """
         w = self.waypoints.shape[0]
         arms = list(self.spec.colliding_arms)
-        margin = self.spec.safety_mm + POLYGON_TOLERANCE_MM
+        margin = self.spec.safety_mm
         poses = [self.waypoints] + [self.region_samples(w + g)
                                     for g in range(self.segments.shape[0])]
         counts = np.concatenate([np.ones(w, dtype=np.int64),

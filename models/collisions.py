@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from models.automata import POLYGON_TOLERANCE_MM, PositionerAutomaton
+from models.automata import PositionerAutomaton
 from models.focal_plane import FocalPlane
 from models.geometry import arm_segments, capsule_hull
 from models.segments import segment_distance
@@ -260,7 +260,7 @@ def obstacle_mask(focal_plane: FocalPlane, automaton_i: PositionerAutomaton,
     home = (focal_plane.home_poses if poses is None else np.asarray(poses, float))[static]
     arms = list(spec.colliding_arms)
     segments = arm_segments(spec, focal_plane.centers[static], home[:, 0], home[:, 1])
-    radius = np.array([spec.w1_mm, spec.w2_mm]) / 2 + spec.safety_mm + POLYGON_TOLERANCE_MM
+    radius = np.array([spec.w1_mm, spec.w2_mm]) / 2 + spec.safety_mm
     static_capsules = (np.ascontiguousarray(segments[:, arms].reshape(-1, 2, 2)),
                        np.tile(radius[arms], static.size), np.zeros(static.size * len(arms),
                                                                     np.int64))

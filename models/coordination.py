@@ -246,7 +246,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     def build(i: int) -> PositionerAutomaton:
         a = positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg, model,
                                  routes=_routes_of(routes, i, focal_plane, assignment.poses[i]))
-        _ = a.region_parts  # build (and cache) the geometry here: timings split cleanly
+        _ = a.region_capsules  # build (and cache) the geometry here: timings split cleanly
         return a
 
     automata = {i: build(i) for i in assigned}

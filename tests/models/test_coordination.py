@@ -13,7 +13,6 @@ from assignment import Assignment
 from assignment.scenarios import fully_assigned
 from models import FocalPlane, Targets, clearance, hex_focal_plane
 from models.automata import (
-    POLYGON_TOLERANCE_MM,
     one_phase_abstraction,
     positioner_automaton,
     sweep_samples,
@@ -379,7 +378,7 @@ def _capsules(p, subdivide=1):
     pose = np.concatenate(poses)
     arms = list(spec.colliding_arms)
     segments = arm_segments(spec, p.center_mm, pose[:, 0], pose[:, 1])[:, arms]
-    width = np.array([spec.w1_mm, spec.w2_mm])[arms] / 2 + spec.safety_mm + POLYGON_TOLERANCE_MM
+    width = np.array([spec.w1_mm, spec.w2_mm])[arms] / 2 + spec.safety_mm
     radius = width[None, :] + np.repeat(pads, counts)[:, None]
     return (segments.reshape(-1, 2, 2), radius.reshape(-1),
             np.repeat(np.concatenate(labels), len(arms)))
@@ -537,3 +536,28 @@ def test_a_pair_blocked_only_by_the_coarse_sweep_padding_is_coordinated():
     assert replay(plane, result.schedule()).collisions == []
     timed = result.plan()
     assert replay_plan(plane, timed, a.poses).collisions == []
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170),
+       st.floats(1e-6, 1e-3), st.sampled_from([-1.0, 1.0]))
+def test_two_poses_collide_in_the_mask_exactly_as_the_geometry_says(a0, b0, a1, size, sign):
+    """Waypoint against waypoint, the mask is the exact test (no tolerance), also a
+    micrometre from contact: positioner 1's beta is moved until the clearance is
+    2·safety_mm plus ``slack`` (exact contact itself is a rounding tie)."""
+    slack = sign * size
+    from scipy.optimize import brentq
+
+    from models.geometry import collides
+    spec = PAIR.spec
+    gap = lambda b1: float(clearance(spec, PAIR.centers[0], (a0, b0), PAIR.centers[1],  # noqa: E731
+                                     (a1, b1))) - 2 * spec.safety_mm - slack
+    betas = np.linspace(*spec.beta_limits_deg, 200)
+    values = np.array([gap(b) for b in betas])
+    change = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
+    b1 = brentq(gap, betas[change[0]], betas[change[0] + 1], xtol=1e-12) if change.size \
+        else float(betas[0])
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), 45.0)
+    p1 = positioner_automaton(PAIR, 1, (a1, b1), 45.0)
+    truth = bool(collides(spec, PAIR.centers[0], (a0, b0), PAIR.centers[1], (a1, b1)))
+    assert collision_mask(p0, p1)[p0.target_state, p1.target_state] == truth
