@@ -151,22 +151,29 @@ class PositionerAutomaton:
             array.setflags(write=False)
         return out
 
-    def finer_capsules(self, index: np.ndarray, subdivide: int
+    def finer_capsules(self, index: np.ndarray, subdivide: int, offsets=None
                        ) -> tuple[np.ndarray, np.ndarray]:
-        """What the capsules ``index`` of :attr:`region_capsules` become with every sweep
-        sampled ``subdivide`` times finer (an odd number): a sweep's capsule at sample ``k``
-        stands for the arm at the ``subdivide`` fine samples nearest to ``k`` (clipped at the
-        sweep's ends), each padded by half a fine step; a waypoint's capsule stays as it is.
+        """Capsules of a sampling ``subdivide`` times finer than :attr:`step_mm`, around the
+        capsules ``index`` of :attr:`region_capsules`: for a sweep's capsule at sample ``k``,
+        the arm at fine samples ``k * subdivide + offsets`` (clipped at the sweep's ends),
+        each padded by half a fine step; a waypoint's capsule stays as it is. ``offsets``:
+        one row per capsule, default the ``subdivide`` fine samples nearest to ``k``
+        (``-(subdivide // 2) … subdivide // 2``; ``subdivide`` odd).
 
-        Returns ``(segments, radii)`` of shapes ``(len(index), subdivide, 2, 2)`` and
-        ``(len(index),)``. Each fine capsule lies inside the coarse one it comes from (its
-        arm is at most ``(subdivide // 2) / subdivide`` of a step from the coarse sample's,
-        and its padding is ``1 / (2 subdivide)`` of a step: together at most half a step,
-        the coarse padding), so two fine capsules meet only where their coarse ones do.
+        Returns ``(segments, radii)`` of shapes ``(len(index), offsets, 2, 2)`` and
+        ``(len(index),)``. With the default offsets each fine capsule lies inside the coarse
+        one it comes from (its arm is at most ``(subdivide // 2) / subdivide`` of a step from
+        the coarse sample's, and its padding is ``1 / (2 subdivide)`` of a step: together at
+        most half a step, the coarse padding), so two fine capsules meet only where their
+        coarse ones do; the same holds level to level (a capsule of ``m * subdivide`` around
+        fine offset ``o``, offsets ``m * o - m // 2 … m * o + m // 2``, lies inside it).
         """
         if subdivide < 1 or subdivide % 2 == 0:
             raise ValueError(f"subdivide must be an odd positive number, got {subdivide}")
         index = np.asarray(index, dtype=np.int64)
+        if offsets is None:
+            offsets = np.broadcast_to(np.arange(-(subdivide // 2), subdivide // 2 + 1),
+                                      (index.size, subdivide))
         _, radius, labels = self.region_capsules
         arms = np.asarray(self.spec.colliding_arms)
         sample_labels = labels[::arms.size]
@@ -179,10 +186,8 @@ class PositionerAutomaton:
         ends = np.where(region[:, None] < w, region[:, None],
                         joined[np.maximum(region - w, 0)])
         start, end = self.waypoints[ends[:, 0]], self.waypoints[ends[:, 1]]
-        half = subdivide // 2
-        fine = k[:, None] * subdivide + np.arange(-half, half + 1)[None, :]
         span = np.maximum(steps[region], 1)[:, None] * subdivide
-        t = np.clip(fine, 0, span) / span
+        t = np.clip(k[:, None] * subdivide + offsets, 0, span) / span
         poses = start[:, None] + t[..., None] * (end - start)[:, None]
         segments = arm_segments(self.spec, self.center_mm, poses[..., 0], poses[..., 1])
         arm = np.broadcast_to(arms[index % arms.size][:, None], t.shape)

@@ -6,8 +6,9 @@ inside. An obstacle specification restricts one positioner to the states clear o
 neighbours (unassigned positioners at home). Collision tests run on the cached region capsules
 of :class:`~models.automata.PositionerAutomaton`: a shapely STRtree of the capsules' centre
 lines proposes the pairs within reach, the exact segment distance decides. The region pairs
-found touching with a sweep among them are decided again with the sweeps sampled
-:data:`REFINE_SWEEPS` times finer (two levels: the fine cost only where the coarse test hits).
+found touching with a sweep among them are decided again as with the sweeps sampled
+``REFINE_FACTOR ** REFINE_LEVELS`` times finer, level by level, only inside the capsules
+that met at the level before.
 """
 
 from __future__ import annotations
@@ -21,19 +22,23 @@ from models.geometry import arm_segments, capsule_hull
 from models.segments import segment_distance
 from supervisor import Automaton, sync
 
-__all__ = ["REFINE_SWEEPS", "collision_mask", "collision_spec", "obstacle_mask", "obstacle_spec"]
+__all__ = ["REFINE_FACTOR", "REFINE_LEVELS", "collision_mask", "collision_spec", "obstacle_mask",
+           "obstacle_spec"]
 
 
 _CHUNK = 1 << 16
 """Candidate capsule pairs measured at once (bounds the memory of a mask)."""
-REFINE_SWEEPS = 5
-"""A sweep's capsules are padded by half its sample step (0.125 mm at the automata's default
-step, half the safety margin), so the coarse test finds arms touching up to a step beyond the
-margin. Region pairs it finds touching with a sweep among them are decided again as with their
-sweeps sampled this many times finer (padding 0.025 mm at the default; odd, so that each fine
-capsule lies inside a coarse one). On a fully assigned 37-positioner plane the
-coarse padding alone blocked two positioners whose targets are 1.12 mm apart (the collision
-threshold is 1.0 mm)."""
+REFINE_FACTOR = 5
+"""Each level of a mask samples sweeps this many times finer than the level before (odd, so
+that each fine capsule lies inside one of the level before)."""
+REFINE_LEVELS = 2
+"""Levels after the coarse one. A sweep's capsules are padded by half its sample step (0.125 mm
+at the automata's default step, half the safety margin), so the coarse test finds arms
+touching up to a step beyond the margin. Region pairs it finds touching with a sweep among
+them are decided as with sweeps sampled 25 times finer (padding 0.005 mm at the default):
+on a fully assigned 37-positioner plane the coarse padding blocked two positioners whose
+targets are 1.12 mm apart (the collision threshold is 1.0 mm), and on a 19-positioner one a
+target 0.0079 mm from the margin around a neighbour's alpha arm needed the second level."""
 
 
 def _groups(capsules, arms_per_sample: int):
@@ -140,74 +145,142 @@ def _subset(capsules, regions: np.ndarray):
     return np.flatnonzero(np.isin(capsules[2], regions))
 
 
-def _shrunk(automaton: PositionerAutomaton, regions: np.ndarray):
-    """The capsules of ``regions`` with sweeps padded as at :data:`REFINE_SWEEPS` times finer
+def _shrunk(automaton: PositionerAutomaton, regions: np.ndarray, subdivide: int):
+    """The capsules of ``regions`` with sweeps padded as at ``subdivide`` times finer
     sampling: the coarse samples are fine samples, so these capsules meeting is a fine hit."""
     segments, radius, labels = automaton.region_capsules
     keep = _subset(automaton.region_capsules, regions)
     swept = labels[keep] >= automaton.waypoints.shape[0]
-    pad = automaton.step_mm / 2 * (1 - 1 / REFINE_SWEEPS)
+    pad = automaton.step_mm / 2 * (1 - 1 / subdivide)
     return segments[keep], radius[keep] - swept * pad, labels[keep]
 
 
-def _fine_pairs_meet(fine_a, fine_b) -> np.ndarray:
-    """For capsule pairs given by their fine capsules (``(segments (P, m, 2, 2), radii
-    (P,))`` each side), whether any fine capsule of one meets any of the other."""
-    (seg_a, rad_a), (seg_b, rad_b) = fine_a, fine_b
-    out = np.zeros(rad_a.size, dtype=bool)
+def _fine_gaps(fine_a, fine_b) -> np.ndarray:
+    """For capsule pairs given by their fine capsules (``(segments (P, u, 2, 2), radii
+    (P,))`` each side), the distances of the fine centre lines: ``(P, u, v)``."""
+    (seg_a, _), (seg_b, _) = fine_a, fine_b
+    out = np.empty((seg_a.shape[0], seg_a.shape[1], seg_b.shape[1]))
     size = max(1, _CHUNK // (seg_a.shape[1] * seg_b.shape[1]))
-    for begin in range(0, rad_a.size, size):
+    for begin in range(0, seg_a.shape[0], size):
         a, b = seg_a[begin:begin + size, :, None], seg_b[begin:begin + size, None, :]
-        gap = segment_distance(a[..., 0, :], a[..., 1, :], b[..., 0, :], b[..., 1, :])
-        reach = (rad_a[begin:begin + size] + rad_b[begin:begin + size])[:, None, None]
-        out[begin:begin + size] = (gap < reach).any(axis=(1, 2))
+        out[begin:begin + size] = segment_distance(a[..., 0, :], a[..., 1, :],
+                                                   b[..., 0, :], b[..., 1, :])
     return out
+
+
+def _radius_at(automaton: PositionerAutomaton | None, capsules, index, subdivide: int):
+    """The radii of capsules ``index`` padded as at ``subdivide`` times finer sampling
+    (static capsules keep theirs)."""
+    radius, labels = capsules[1][index], capsules[2][index]
+    if automaton is None:
+        return radius
+    swept = labels >= automaton.waypoints.shape[0]
+    return radius - swept * (automaton.step_mm / 2) * (1 - 1 / subdivide)
 
 
 def _refined(hits: np.ndarray, automaton_a: PositionerAutomaton,
              automaton_b: PositionerAutomaton | None, static_capsules=None) -> np.ndarray:
     """``hits`` (regions of A by regions of B, or by the static capsules' labels when
-    ``automaton_b`` is None) decided as with every sweep sampled :data:`REFINE_SWEEPS` times
-    finer, at about the coarse cost.
+    ``automaton_b`` is None) decided as with every sweep sampled
+    ``REFINE_FACTOR ** REFINE_LEVELS`` times finer, at about the coarse cost.
 
-    Only hits with a sweep among them can change. Those whose coarse samples meet at the fine
-    padding stay (coarse samples are fine samples). For the rest, every coarse capsule pair
-    that meets is replaced by the fine capsules it contains
-    (:meth:`~models.automata.PositionerAutomaton.finer_capsules`): fine capsules meet only
-    inside coarse ones that do, so this is the fine test's answer."""
-    r, s = _doubtful(hits, automaton_a, automaton_b, static_capsules)
+    Only hits with a sweep among them can change. Those whose coarse samples meet at the
+    finest padding stay (coarse samples are fine samples). For the rest, every coarse capsule
+    pair that meets is replaced by the capsules of the first level inside it
+    (:meth:`~models.automata.PositionerAutomaton.finer_capsules`); a pair of those that
+    meets at the finest padding decides its region pair as a hit, and the others that meet
+    are replaced by the capsules of the next level inside them, and so on. Capsules of a
+    level meet only inside capsules of the level before that do, so this is the finest
+    test's answer. Each region pair's closest coarse capsule pair goes first: it decides
+    most of them."""
+    sides = (automaton_a, automaton_a.region_capsules), (automaton_b, (
+        static_capsules if automaton_b is None else automaton_b.region_capsules))
+    r, s = _doubtful(hits, automaton_a, automaton_b, static_capsules,
+                     REFINE_FACTOR ** REFINE_LEVELS)
     if r.size == 0:
         return hits
-    coarse_b = static_capsules if automaton_b is None else automaton_b.region_capsules
-    (seg_a, rad_a, label_a), (seg_b, rad_b, label_b) = automaton_a.region_capsules, coarse_b
-    pick_a = _subset(automaton_a.region_capsules, np.unique(r))
-    pick_b = _subset(coarse_b, np.unique(s))
-    ca, cb, _ = _near_pairs(seg_a[pick_a], rad_a[pick_a], seg_b[pick_b], rad_b[pick_b])
-    ca, cb = pick_a[ca], pick_b[cb]
+    ca, cb, gap = _meeting_capsules(hits, r, s, sides[0][1], sides[1][1])
     out = hits.copy()
     out[r, s] = False
-    keep = hits & ~out          # the doubtful region pairs
-    keep = keep[label_a[ca], label_b[cb]]
-    ca, cb = ca[keep], cb[keep]
-    fine_b = ((seg_b[cb][:, None], rad_b[cb]) if automaton_b is None
-              else automaton_b.finer_capsules(cb, REFINE_SWEEPS))
-    meet = _fine_pairs_meet(automaton_a.finer_capsules(ca, REFINE_SWEEPS), fine_b)
-    out[label_a[ca[meet]], label_b[cb[meet]]] = True
+    region = sides[0][1][2][ca] * hits.shape[1] + sides[1][1][2][cb]
+    order = np.lexsort((gap, region))
+    closest = order[np.r_[True, region[order][1:] != region[order][:-1]]]
+    _descend(out, sides, ca[closest], cb[closest])
+    left = ~out.reshape(-1)[region]
+    left[closest] = False
+    _descend(out, sides, ca[left], cb[left])
     return out
 
 
+def _descend(out: np.ndarray, sides, ca: np.ndarray, cb: np.ndarray) -> None:
+    """Mark in ``out`` the region pairs whose coarse capsule pairs ``(ca, cb)`` hold, level
+    by level, fine capsules that meet at the finest padding."""
+    (automaton_a, capsules_a), (automaton_b, capsules_b) = sides
+    finest, m = REFINE_FACTOR ** REFINE_LEVELS, REFINE_FACTOR
+    sure = (_radius_at(automaton_a, capsules_a, ca, finest)
+            + _radius_at(automaton_b, capsules_b, cb, finest))[:, None, None]
+    at_a = at_b = np.zeros(ca.size, dtype=np.int64)   # fine offsets at the level before
+    for level in range(1, REFINE_LEVELS + 1):
+        if ca.size == 0:
+            return
+        fine_a = _fine_once(automaton_a, capsules_a, ca, at_a, m, level)
+        fine_b = _fine_once(automaton_b, capsules_b, cb, at_b, m, level)
+        gap = _fine_gaps(fine_a, fine_b)
+        decided = (gap < sure).any(axis=(1, 2))
+        out[capsules_a[2][ca[decided]], capsules_b[2][cb[decided]]] = True
+        meet = gap < (fine_a[1] + fine_b[1])[:, None, None]
+        meet &= ~out[capsules_a[2][ca], capsules_b[2][cb]][:, None, None]
+        p, u, v = np.nonzero(meet)
+        ca, cb, sure = ca[p], cb[p], sure[p]
+        at_a, at_b = at_a[p] * m + u - m // 2, at_b[p] * m + v - m // 2
+
+
+def _fine_once(automaton: PositionerAutomaton | None, capsules, index, at, factor: int,
+               level: int):
+    """The capsules of level ``level`` inside capsules ``index`` around their fine offsets
+    ``at`` of the level before (``factor`` per level), each distinct (capsule, offset)
+    built once: ``(segments (P, factor, 2, 2), radii (P,))``."""
+    span = factor ** (level - 1)               # offsets at the level before: |at| <= span / 2
+    distinct_key, back = np.unique(index * (span + 1) + at + span // 2, return_inverse=True)
+    distinct = np.stack([distinct_key // (span + 1), distinct_key % (span + 1) - span // 2],
+                        axis=1)
+    back = back.reshape(-1)
+    if automaton is None:               # static capsules stay themselves
+        segments = np.repeat(capsules[0][distinct[:, 0]][:, None], factor, axis=1)
+        return segments[back], capsules[1][index]
+    offsets = distinct[:, 1:] * factor + np.arange(-(factor // 2), factor // 2 + 1)
+    segments, radius = automaton.finer_capsules(distinct[:, 0], factor ** level, offsets)
+    return segments[back], radius[back]
+
+
+def _meeting_capsules(hits, r, s, capsules_a, capsules_b):
+    """The coarse capsule pairs (indices into each side's capsules) that meet, within the
+    region pairs ``(r, s)``, with the distances of their centre lines."""
+    (seg_a, rad_a, label_a), (seg_b, rad_b, label_b) = capsules_a, capsules_b
+    pick_a = _subset(capsules_a, np.unique(r))
+    pick_b = _subset(capsules_b, np.unique(s))
+    ca, cb, gap = _near_pairs(seg_a[pick_a], rad_a[pick_a], seg_b[pick_b], rad_b[pick_b])
+    ca, cb = pick_a[ca], pick_b[cb]
+    wanted = np.zeros(hits.shape, dtype=bool)
+    wanted[r, s] = True
+    keep = wanted[label_a[ca], label_b[cb]]
+    return ca[keep], cb[keep], gap[keep]
+
+
 def _doubtful(hits: np.ndarray, automaton_a: PositionerAutomaton,
-              automaton_b: PositionerAutomaton | None, static_capsules):
+              automaton_b: PositionerAutomaton | None, static_capsules, subdivide: int):
     """The region pairs of ``hits`` with a sweep among them whose coarse samples do not meet
-    at the fine padding (``(rows, columns)``): only they may be cleared finer."""
+    at the padding of ``subdivide`` times finer sampling (``(rows, columns)``): only they may
+    be cleared finer."""
     swept = np.arange(hits.shape[0]) >= automaton_a.waypoints.shape[0]
     swept_b = (np.zeros(hits.shape[1], dtype=bool) if automaton_b is None
                else np.arange(hits.shape[1]) >= automaton_b.waypoints.shape[0])
     r, s = np.nonzero(hits & (swept[:, None] | swept_b[None, :]))
     if r.size == 0:
         return r, s
-    core_b = static_capsules if automaton_b is None else _shrunk(automaton_b, np.unique(s))
-    core = _region_hits(_shrunk(automaton_a, np.unique(r)), core_b,
+    core_b = (static_capsules if automaton_b is None
+              else _shrunk(automaton_b, np.unique(s), subdivide))
+    core = _region_hits(_shrunk(automaton_a, np.unique(r), subdivide), core_b,
                         len(automaton_a.spec.colliding_arms), hits.shape)
     doubtful = ~core[r, s]
     return r[doubtful], s[doubtful]
@@ -216,7 +289,7 @@ def _doubtful(hits: np.ndarray, automaton_a: PositionerAutomaton,
 def collision_mask(automaton_i: PositionerAutomaton, automaton_j: PositionerAutomaton
                    ) -> np.ndarray:
     """``(n_i, n_j)`` boolean matrix: state s of i and state t of j collide (the regions'
-    capsules meet at the automata's sampling and, for a sweep, at the finer one too)."""
+    capsules meet; for a sweep, at the finest level of :data:`REFINE_LEVELS`)."""
     shape = (automaton_i.n_regions, automaton_j.n_regions)
     hits = _region_hits(automaton_i.region_capsules, automaton_j.region_capsules,
                         len(automaton_i.spec.colliding_arms), shape)

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -11,14 +12,15 @@ from hypothesis import strategies as st
 
 from assignment import Assignment
 from assignment.scenarios import fully_assigned
-from models import FocalPlane, Targets, clearance, hex_focal_plane
+from models import FocalPlane, Targets, clearance, collisions, hex_focal_plane
 from models.automata import (
     one_phase_abstraction,
     positioner_automaton,
     sweep_samples,
 )
 from models.collisions import (
-    REFINE_SWEEPS,
+    REFINE_FACTOR,
+    REFINE_LEVELS,
     collision_mask,
     collision_spec,
     obstacle_mask,
@@ -419,16 +421,25 @@ def _region_arms(capsules):
     return lines, np.array([radius[p[0]] for p in parts]), keys // 2
 
 
-def _fine_mask_where(p0, p1, candidates):
-    """The collision mask with the sweeps subdivided REFINE_SWEEPS times, by GEOS distances
+def _fine_mask_where(p0, p1, candidates, subdivide):
+    """The collision mask with the sweeps subdivided ``subdivide`` times, by GEOS distances
     between (region, arm) groups, for the region pairs ``candidates`` (False elsewhere)."""
-    lines_a, radius_a, region_a = _region_arms(_capsules(p0, REFINE_SWEEPS))
-    lines_b, radius_b, region_b = _region_arms(_capsules(p1, REFINE_SWEEPS))
-    a, b = np.nonzero(candidates[region_a][:, region_b])
+    # the coarse samples are fine samples: those meeting at the fine padding are fine hits
+    hits = _all_pairs_hits(_padded(p0, subdivide), _padded(p1, subdivide), candidates.shape)
+    hits &= candidates
+    lines_a, radius_a, region_a = _region_arms(_capsules(p0, subdivide))
+    lines_b, radius_b, region_b = _region_arms(_capsules(p1, subdivide))
+    a, b = np.nonzero((candidates & ~hits)[region_a][:, region_b])
     near = shapely.distance(lines_a[a], lines_b[b]) < radius_a[a] + radius_b[b]
-    hits = np.zeros(candidates.shape, dtype=bool)
     hits[region_a[a[near]], region_b[b[near]]] = True
     return hits[np.ix_(p0.state_region, p1.state_region)]
+
+
+def _padded(p, subdivide):
+    """The coarse capsules, sweeps padded as at ``subdivide`` times finer sampling."""
+    segments, radius, labels = _capsules(p)
+    swept = labels >= p.waypoints.shape[0]
+    return segments, radius - swept * p.step_mm / 2 * (1 - 1 / subdivide), labels
 
 
 def _polygon_mask(p0, p1):
@@ -447,16 +458,29 @@ def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, 
                                                                         resolution):
     p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
     p1 = positioner_automaton(PAIR, 1, (a1, b1), resolution, model=model)
-    mask = collision_mask(p0, p1)
+    with mock.patch.object(collisions, "REFINE_LEVELS", 1):
+        mask = collision_mask(p0, p1)
     hits = _all_pairs_hits(_capsules(p0), _capsules(p1), (p0.n_regions, p1.n_regions))
     coarse = hits[np.ix_(p0.state_region, p1.state_region)]
     assert not (mask & ~coarse).any()
     # fine capsules lie inside coarse ones (test_finer_capsules_lie_inside_their_coarse_one):
     # the fine test can only hit where the coarse one does
-    assert (mask == _fine_mask_where(p0, p1, hits)).all()
+    assert (mask == _fine_mask_where(p0, p1, hits, REFINE_FACTOR)).all()
     # the polygons are inscribed in the capsules (at most 0.005 mm inside): every polygon hit
     # is a coarse capsule hit
     assert not (_polygon_mask(p0, p1) & ~coarse).any()
+
+
+@settings(max_examples=8, deadline=None)    # the 25× oracle costs seconds an example
+@given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140))
+def test_every_level_of_the_mask_equals_its_sampling(a0, b0, a1, b1):
+    """REFINE_LEVELS levels give the answer of sampling REFINE_FACTOR ** REFINE_LEVELS times
+    finer (path model at 45°: few regions, since the oracle compares every fine segment)."""
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), 45.0, model="path")
+    p1 = positioner_automaton(PAIR, 1, (a1, b1), 45.0, model="path")
+    hits = _all_pairs_hits(_capsules(p0), _capsules(p1), (p0.n_regions, p1.n_regions))
+    finest = REFINE_FACTOR ** REFINE_LEVELS
+    assert (collision_mask(p0, p1) == _fine_mask_where(p0, p1, hits, finest)).all()
 
 
 @settings(max_examples=40, deadline=None)
@@ -476,9 +500,17 @@ def test_finer_capsules_lie_inside_their_coarse_one(a0, b0, model, resolution, s
         gap = shapely.distance(points, coarse[:, None])
         assert (gap <= (radius[index] - fine_radius)[:, None] + 1e-9).all()
     assert (fine_radius <= radius[index]).all()
+    # a level further: around fine offset o, the offsets 3 o - 1 … 3 o + 1 of a 3 × finer one
+    offsets = np.repeat(np.arange(-(subdivide // 2), subdivide // 2 + 1), index.size)
+    finer, finer_radius = p0.finer_capsules(np.tile(index, subdivide), 3 * subdivide,
+                                            (offsets * 3)[:, None] + np.arange(-1, 2))
+    parent = shapely.linestrings(fine.transpose(1, 0, 2, 3).reshape(-1, 2, 2))
+    for end in (0, 1):
+        gap = shapely.distance(shapely.points(finer[:, :, end]), parent[:, None])
+        assert (gap <= (np.tile(fine_radius, subdivide) - finer_radius)[:, None] + 1e-9).all()
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.sampled_from(["grid", "routes"]),
        st.sampled_from([20.0, 45.0]))
 def test_obstacle_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, model,
@@ -487,7 +519,8 @@ def test_obstacle_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, m
     home = positioner_automaton(PAIR, 1, PAIR.home_poses[1], resolution)   # one waypoint
     segments, radius, _ = _capsules(home)
     static = (segments, radius, np.zeros(radius.size, dtype=np.int64))
-    hits = _all_pairs_hits(_capsules(p0, REFINE_SWEEPS), static, (p0.n_regions, 1))
+    hits = _all_pairs_hits(_capsules(p0, REFINE_FACTOR ** REFINE_LEVELS), static,
+                           (p0.n_regions, 1))
     assert (obstacle_mask(PAIR, p0, [1]) == hits[p0.state_region, 0]).all()
 
 
