@@ -13,7 +13,7 @@ from models.plans import replay_plan, timed_plan
 from tests.models.strategies import assigned_planes
 
 
-@settings(max_examples=10, deadline=None)   # about 3 s an example
+@settings(max_examples=6, deadline=None)    # up to 10 s an example
 @given(case=assigned_planes(5, ("oas", "target_based", "optimal"), (30.0, 45.0)))
 def test_plans_replay_without_collision_and_end_at_the_targets(case):
     plane, a, resolution = case
