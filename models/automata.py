@@ -174,7 +174,7 @@ class PositionerAutomaton:
         if offsets is None:
             offsets = np.broadcast_to(np.arange(-(subdivide // 2), subdivide // 2 + 1),
                                       (index.size, subdivide))
-        _, radius, labels = self.region_capsules
+        labels = self.region_capsules[2]
         arms = np.asarray(self.spec.colliding_arms)
         sample_labels = labels[::arms.size]
         first = np.searchsorted(sample_labels, np.arange(self.n_regions))
@@ -192,9 +192,15 @@ class PositionerAutomaton:
         segments = arm_segments(self.spec, self.center_mm, poses[..., 0], poses[..., 1])
         arm = np.broadcast_to(arms[index % arms.size][:, None], t.shape)
         segments = np.take_along_axis(segments, arm[..., None, None, None], axis=2)[:, :, 0]
-        swept = region >= w
-        fine_radius = radius[index] - swept * (self.step_mm / 2) * (1 - 1 / subdivide)
-        return np.ascontiguousarray(segments), fine_radius
+        return np.ascontiguousarray(segments), self.fine_radius(index, subdivide)
+
+    def fine_radius(self, index: np.ndarray, subdivide: int) -> np.ndarray:
+        """The radii of capsules ``index`` of :attr:`region_capsules` with a sweep's padding
+        that of a sampling ``subdivide`` times finer (half a fine step; waypoints keep
+        theirs)."""
+        _, radius, labels = self.region_capsules
+        swept = labels[index] >= self.waypoints.shape[0]
+        return radius[index] - swept * (self.step_mm / 2) * (1 - 1 / subdivide)
 
     @cached_property
     def twin(self) -> np.ndarray | None:

@@ -148,11 +148,9 @@ def _subset(capsules, regions: np.ndarray):
 def _shrunk(automaton: PositionerAutomaton, regions: np.ndarray, subdivide: int):
     """The capsules of ``regions`` with sweeps padded as at ``subdivide`` times finer
     sampling: the coarse samples are fine samples, so these capsules meeting is a fine hit."""
-    segments, radius, labels = automaton.region_capsules
+    segments, _, labels = automaton.region_capsules
     keep = _subset(automaton.region_capsules, regions)
-    swept = labels[keep] >= automaton.waypoints.shape[0]
-    pad = automaton.step_mm / 2 * (1 - 1 / subdivide)
-    return segments[keep], radius[keep] - swept * pad, labels[keep]
+    return segments[keep], automaton.fine_radius(keep, subdivide), labels[keep]
 
 
 def _fine_gaps(fine_a, fine_b) -> np.ndarray:
@@ -171,18 +169,17 @@ def _fine_gaps(fine_a, fine_b) -> np.ndarray:
 def _radius_at(automaton: PositionerAutomaton | None, capsules, index, subdivide: int):
     """The radii of capsules ``index`` padded as at ``subdivide`` times finer sampling
     (static capsules keep theirs)."""
-    radius, labels = capsules[1][index], capsules[2][index]
     if automaton is None:
-        return radius
-    swept = labels >= automaton.waypoints.shape[0]
-    return radius - swept * (automaton.step_mm / 2) * (1 - 1 / subdivide)
+        return capsules[1][index]
+    return automaton.fine_radius(index, subdivide)
 
 
 def _refined(hits: np.ndarray, automaton_a: PositionerAutomaton,
              automaton_b: PositionerAutomaton | None, static_capsules=None) -> np.ndarray:
     """``hits`` (regions of A by regions of B, or by the static capsules' labels when
     ``automaton_b`` is None) decided as with every sweep sampled
-    ``REFINE_FACTOR ** REFINE_LEVELS`` times finer, at about the coarse cost.
+    ``REFINE_FACTOR ** REFINE_LEVELS`` times finer, the fine work only where the coarse test
+    hits.
 
     Only hits with a sweep among them can change. Those whose coarse samples meet at the
     finest padding stay (coarse samples are fine samples). For the rest, every coarse capsule
