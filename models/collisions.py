@@ -7,8 +7,9 @@ neighbours (unassigned positioners at home). Collision tests run on the cached r
 of :class:`~models.automata.PositionerAutomaton`: a shapely STRtree of the capsules' centre
 lines proposes the pairs within reach, the exact segment distance decides. The region pairs
 found touching with a sweep among them are decided again as with the sweeps sampled
-``REFINE_FACTOR ** REFINE_LEVELS`` times finer, level by level, only inside the capsules
-that met at the level before.
+``REFINE_FACTOR ** REFINE_LEVELS`` times finer (``REFINE_FACTOR ** STANDING_LEVELS`` against
+a region that stands), level by level, only inside the capsules that met at the level
+before.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ from models.geometry import arm_segments, capsule_hull
 from models.segments import segment_distance
 from supervisor import Automaton, sync
 
-__all__ = ["REFINE_FACTOR", "REFINE_LEVELS", "collision_mask", "collision_spec", "obstacle_mask",
-           "obstacle_spec"]
+__all__ = ["REFINE_FACTOR", "REFINE_LEVELS", "STANDING_LEVELS", "collision_mask",
+           "collision_spec", "obstacle_mask", "obstacle_spec"]
 
 
 _CHUNK = 1 << 16
@@ -39,6 +40,15 @@ them are decided as with sweeps sampled 25 times finer (padding 0.005 mm at the 
 on a fully assigned 37-positioner plane the coarse padding blocked two positioners whose
 targets are 1.12 mm apart (the collision threshold is 1.0 mm), and on a 19-positioner one a
 target 0.0079 mm from the margin around a neighbour's alpha arm needed the second level."""
+STANDING_LEVELS = 4
+"""Levels after the coarse one for a sweep against a region that stands (a waypoint, or a
+static neighbour): 625 times finer, padding 0.0002 mm at the default step. Every
+coordination ends with each positioner arriving next to neighbours standing at their
+targets, and targets count as clear by the exact test however near the margin: on a
+19-positioner plane two targets 0.0026 mm clear of it blocked each other's arrival at 25
+times. A standing side has one capsule, so each level costs about what the last did; where
+both move, the supervisor can order the moves instead, and five times more capsules per
+level on each side make deeper levels cost far more."""
 
 
 def _groups(capsules, arms_per_sample: int):
@@ -177,51 +187,68 @@ def _radius_at(automaton: PositionerAutomaton | None, capsules, index, subdivide
 def _refined(hits: np.ndarray, automaton_a: PositionerAutomaton,
              automaton_b: PositionerAutomaton | None, static_capsules=None) -> np.ndarray:
     """``hits`` (regions of A by regions of B, or by the static capsules' labels when
-    ``automaton_b`` is None) decided as with every sweep sampled
-    ``REFINE_FACTOR ** REFINE_LEVELS`` times finer, the fine work only where the coarse test
-    hits.
+    ``automaton_b`` is None) decided as with every sweep sampled finer — ``REFINE_FACTOR **
+    REFINE_LEVELS`` times where both regions are sweeps, ``REFINE_FACTOR ** STANDING_LEVELS``
+    times where one stands (a waypoint or a static neighbour) — the fine work only where the
+    coarse test hits.
 
     Only hits with a sweep among them can change. Those whose coarse samples meet at the
     finest padding stay (coarse samples are fine samples). For the rest, every coarse capsule
     pair that meets is replaced by the capsules of the first level inside it
-    (:meth:`~models.automata.PositionerAutomaton.finer_capsules`); a pair of those that
-    meets at the finest padding decides its region pair as a hit, and the others that meet
-    are replaced by the capsules of the next level inside them, and so on. Capsules of a
-    level meet only inside capsules of the level before that do, so this is the finest
-    test's answer. Each region pair's closest coarse capsule pair goes first: it decides
-    most of them."""
+    (:meth:`~models.automata.PositionerAutomaton.finer_capsules`; a standing side stays one
+    capsule); a pair of those that meets at the finest padding decides its region pair as a
+    hit, and the others that meet are replaced by the capsules of the next level inside
+    them, and so on. Capsules of a level meet only inside capsules of the level before that
+    do, so this is the finest test's answer. Each region pair's closest coarse capsule pair
+    goes first: it decides most of them."""
     sides = (automaton_a, automaton_a.region_capsules), (automaton_b, (
         static_capsules if automaton_b is None else automaton_b.region_capsules))
-    r, s = _doubtful(hits, automaton_a, automaton_b, static_capsules,
-                     REFINE_FACTOR ** REFINE_LEVELS)
-    if r.size == 0:
-        return hits
-    ca, cb, gap = _meeting_capsules(hits, r, s, sides[0][1], sides[1][1])
+    swept_a = np.arange(hits.shape[0]) >= automaton_a.waypoints.shape[0]
+    swept_b = (np.zeros(hits.shape[1], dtype=bool) if automaton_b is None
+               else np.arange(hits.shape[1]) >= automaton_b.waypoints.shape[0])
     out = hits.copy()
-    out[r, s] = False
-    region = sides[0][1][2][ca] * hits.shape[1] + sides[1][1][2][cb]
-    order = np.lexsort((gap, region))
-    closest = order[np.r_[True, region[order][1:] != region[order][:-1]]]
-    _descend(out, sides, ca[closest], cb[closest])
-    left = ~out.reshape(-1)[region]
-    left[closest] = False
-    _descend(out, sides, ca[left], cb[left])
+    for moves in ((True, True), (True, False), (False, True)):
+        kind = hits & (swept_a == moves[0])[:, None] & (swept_b == moves[1])[None, :]
+        levels = REFINE_LEVELS if all(moves) else STANDING_LEVELS
+        _refine_kind(out, kind, sides, moves, levels)
     return out
 
 
-def _descend(out: np.ndarray, sides, ca: np.ndarray, cb: np.ndarray) -> None:
-    """Mark in ``out`` the region pairs whose coarse capsule pairs ``(ca, cb)`` hold, level
-    by level, fine capsules that meet at the finest padding."""
+def _refine_kind(out: np.ndarray, kind: np.ndarray, sides, moves: tuple[bool, bool],
+                 levels: int) -> None:
+    """:func:`_refined` for the region pairs ``kind`` of one kind (which sides are sweeps:
+    ``moves``), ``levels`` levels deep, written into ``out``."""
     (automaton_a, capsules_a), (automaton_b, capsules_b) = sides
-    finest, m = REFINE_FACTOR ** REFINE_LEVELS, REFINE_FACTOR
+    r, s = _doubtful(kind, automaton_a, automaton_b, capsules_b, REFINE_FACTOR ** levels)
+    if r.size == 0:
+        return
+    ca, cb, gap = _meeting_capsules(kind, r, s, capsules_a, capsules_b)
+    out[r, s] = False
+    region = capsules_a[2][ca] * kind.shape[1] + capsules_b[2][cb]
+    order = np.lexsort((gap, region))
+    closest = order[np.r_[True, region[order][1:] != region[order][:-1]]]
+    _descend(out, sides, moves, levels, ca[closest], cb[closest])
+    left = ~out.reshape(-1)[region]
+    left[closest] = False
+    _descend(out, sides, moves, levels, ca[left], cb[left])
+
+
+def _descend(out: np.ndarray, sides, moves: tuple[bool, bool], levels: int, ca: np.ndarray,
+             cb: np.ndarray) -> None:
+    """Mark in ``out`` the region pairs whose coarse capsule pairs ``(ca, cb)`` hold, level
+    by level down to ``levels``, fine capsules that meet at the finest padding (a side that
+    does not move, ``moves``, keeps its one capsule)."""
+    (automaton_a, capsules_a), (automaton_b, capsules_b) = sides
+    finest = REFINE_FACTOR ** levels
+    m_a, m_b = (REFINE_FACTOR if moving else 1 for moving in moves)
     sure = (_radius_at(automaton_a, capsules_a, ca, finest)
             + _radius_at(automaton_b, capsules_b, cb, finest))[:, None, None]
     at_a = at_b = np.zeros(ca.size, dtype=np.int64)   # fine offsets at the level before
-    for level in range(1, REFINE_LEVELS + 1):
+    for level in range(1, levels + 1):
         if ca.size == 0:
             return
-        fine_a = _fine_once(automaton_a, capsules_a, ca, at_a, m, level)
-        fine_b = _fine_once(automaton_b, capsules_b, cb, at_b, m, level)
+        fine_a = _fine_once(automaton_a, capsules_a, ca, at_a, m_a, level)
+        fine_b = _fine_once(automaton_b, capsules_b, cb, at_b, m_b, level)
         gap = _fine_gaps(fine_a, fine_b)
         decided = (gap < sure).any(axis=(1, 2))
         out[capsules_a[2][ca[decided]], capsules_b[2][cb[decided]]] = True
@@ -229,22 +256,21 @@ def _descend(out: np.ndarray, sides, ca: np.ndarray, cb: np.ndarray) -> None:
         meet &= ~out[capsules_a[2][ca], capsules_b[2][cb]][:, None, None]
         p, u, v = np.nonzero(meet)
         ca, cb, sure = ca[p], cb[p], sure[p]
-        at_a, at_b = at_a[p] * m + u - m // 2, at_b[p] * m + v - m // 2
+        at_a, at_b = at_a[p] * m_a + u - m_a // 2, at_b[p] * m_b + v - m_b // 2
 
 
 def _fine_once(automaton: PositionerAutomaton | None, capsules, index, at, factor: int,
                level: int):
     """The capsules of level ``level`` inside capsules ``index`` around their fine offsets
-    ``at`` of the level before (``factor`` per level), each distinct (capsule, offset)
-    built once: ``(segments (P, factor, 2, 2), radii (P,))``."""
+    ``at`` of the level before (``factor`` per level; 1: the capsules themselves), each
+    distinct (capsule, offset) built once: ``(segments (P, factor, 2, 2), radii (P,))``."""
+    if automaton is None or factor == 1:     # static or standing capsules stay themselves
+        return capsules[0][index][:, None], capsules[1][index]
     span = factor ** (level - 1)               # offsets at the level before: |at| <= span / 2
     distinct_key, back = np.unique(index * (span + 1) + at + span // 2, return_inverse=True)
     distinct = np.stack([distinct_key // (span + 1), distinct_key % (span + 1) - span // 2],
                         axis=1)
     back = back.reshape(-1)
-    if automaton is None:               # static capsules stay themselves
-        segments = np.repeat(capsules[0][distinct[:, 0]][:, None], factor, axis=1)
-        return segments[back], capsules[1][index]
     offsets = distinct[:, 1:] * factor + np.arange(-(factor // 2), factor // 2 + 1)
     segments, radius = automaton.finer_capsules(distinct[:, 0], factor ** level, offsets)
     return segments[back], radius[back]
@@ -264,21 +290,18 @@ def _meeting_capsules(hits, r, s, capsules_a, capsules_b):
     return ca[keep], cb[keep], gap[keep]
 
 
-def _doubtful(hits: np.ndarray, automaton_a: PositionerAutomaton,
-              automaton_b: PositionerAutomaton | None, static_capsules, subdivide: int):
-    """The region pairs of ``hits`` with a sweep among them whose coarse samples do not meet
-    at the padding of ``subdivide`` times finer sampling (``(rows, columns)``): only they may
-    be cleared finer."""
-    swept = np.arange(hits.shape[0]) >= automaton_a.waypoints.shape[0]
-    swept_b = (np.zeros(hits.shape[1], dtype=bool) if automaton_b is None
-               else np.arange(hits.shape[1]) >= automaton_b.waypoints.shape[0])
-    r, s = np.nonzero(hits & (swept[:, None] | swept_b[None, :]))
+def _doubtful(kind: np.ndarray, automaton_a: PositionerAutomaton,
+              automaton_b: PositionerAutomaton | None, capsules_b, subdivide: int):
+    """The region pairs of ``kind`` whose coarse samples do not meet at the padding of
+    ``subdivide`` times finer sampling (``(rows, columns)``): only they may be cleared
+    finer. ``capsules_b``: B's capsules (the static ones when ``automaton_b`` is None)."""
+    r, s = np.nonzero(kind)
     if r.size == 0:
         return r, s
-    core_b = (static_capsules if automaton_b is None
+    core_b = (capsules_b if automaton_b is None
               else _shrunk(automaton_b, np.unique(s), subdivide))
     core = _region_hits(_shrunk(automaton_a, np.unique(r), subdivide), core_b,
-                        len(automaton_a.spec.colliding_arms), hits.shape)
+                        len(automaton_a.spec.colliding_arms), kind.shape)
     doubtful = ~core[r, s]
     return r[doubtful], s[doubtful]
 
@@ -286,7 +309,8 @@ def _doubtful(hits: np.ndarray, automaton_a: PositionerAutomaton,
 def collision_mask(automaton_i: PositionerAutomaton, automaton_j: PositionerAutomaton
                    ) -> np.ndarray:
     """``(n_i, n_j)`` boolean matrix: state s of i and state t of j collide (the regions'
-    capsules meet; for a sweep, at the finest level of :data:`REFINE_LEVELS`)."""
+    capsules meet; for a sweep, at the finest level: :data:`REFINE_LEVELS`, or
+    :data:`STANDING_LEVELS` against a waypoint)."""
     shape = (automaton_i.n_regions, automaton_j.n_regions)
     hits = _region_hits(automaton_i.region_capsules, automaton_j.region_capsules,
                         len(automaton_i.spec.colliding_arms), shape)

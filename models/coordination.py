@@ -182,7 +182,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         default routes, and where a pair blocks on them, the reverse hybrid planner's path
         as one route more for each positioner of every blocking pair (or of a component
         without a complete coordination; :mod:`models.planned_routes`, the planner runs
-        only then, free positioners at home), synthesized again.
+        only then, free positioners at home), synthesized again, and again while new such
+        positioners show.
     still_poses : array_like, optional
         One pose per positioner of the plane: where the unassigned ones stand still (default
         home). A plan for a few positioners while the others wait at their targets.
@@ -359,7 +360,9 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
                          options: dict) -> CoordinationResult:
     """``routes="planned"``: the default routes first; where pairs block on them (or a
     component has no complete coordination), the planner's path as a route more for their
-    positioners, and the synthesis again."""
+    positioners, and the synthesis again — again while it finds such positioners without a
+    planned route (a pass stopped by a blocking pair never synthesized the components, whose
+    own blocking sets show only in the next)."""
     if routes != "planned":
         raise ValueError(f"routes must be a dict, a function or 'planned', got {routes!r}")
     if options["model"] != "routes":
@@ -368,15 +371,22 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
     if still_poses is not None:
         raise ValueError("routes='planned' plans with the free positioners at home: "
                          "still_poses cannot be given")
-    first = coordination_supervisor(focal_plane, assignment, **options)
-    members = sorted({i for pair in first.blocking_pairs for i in pair}
-                     | {i for c in first.components if c.status == "empty"
-                        for i in c.positioners})
-    if not members:
-        return first
-    planned = planned_routes(focal_plane, assignment)
-    return coordination_supervisor(focal_plane, assignment,
-                                   routes=with_planned_routes(planned, members), **options)
+    result = coordination_supervisor(focal_plane, assignment, **options)
+    members: set[int] = set()
+    while not (wanted := _blocked_positioners(result)) <= members:
+        members |= wanted
+        planned = planned_routes(focal_plane, assignment, positioners=sorted(members))
+        result = coordination_supervisor(focal_plane, assignment,
+                                         routes=with_planned_routes(planned, members),
+                                         **options)
+    return result
+
+
+def _blocked_positioners(result: CoordinationResult) -> set[int]:
+    """The positioners of the blocking pairs and of the components without a complete
+    coordination."""
+    return ({i for pair in result.blocking_pairs for i in pair}
+            | {i for c in result.components if c.status == "empty" for i in c.positioners})
 
 
 def _routes_of(routes, i: int, focal_plane: FocalPlane, target):

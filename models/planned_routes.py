@@ -19,17 +19,31 @@ import shapely
 from models.automata import default_routes
 from models.focal_plane import FocalPlane
 
-__all__ = ["PLANNED_TOLERANCE_DEG", "planned_routes", "with_planned_routes"]
+__all__ = ["PLANNED_TOLERANCE_DEG", "PLANNER_ATTEMPTS", "planned_routes",
+           "with_planned_routes"]
 
 PLANNED_TOLERANCE_DEG = 1.0
 """How far (degrees, in joint space) a planned route may stray from the planner's path."""
+PLANNER_ATTEMPTS = 6
+"""Runs of the reverse planner (seeds ``seed … seed + 5``) tried until one brings every
+wanted positioner to its target. The planner breaks ties among equal priorities by a seeded
+order, and an order can leave a positioner short that another brings: on 19-positioner
+planes, 3 of the 6 empty supervisors of 50 lacked a planned route only because the run with
+seed 0 had left one of their positioners short."""
 
 
 def planned_routes(focal_plane: FocalPlane, assignment,
                    tolerance_deg: float = PLANNED_TOLERANCE_DEG,
-                   seed: int = 0) -> dict[int, np.ndarray]:
+                   seed: int = 0, positioners=None,
+                   attempts: int = PLANNER_ATTEMPTS) -> dict[int, np.ndarray]:
     """Per positioner that the reverse planner brings to its target: its path from home to
     the target as waypoints ``(k, 2)``, first home and last the target exactly.
+
+    The planner runs with seeds ``seed``, ``seed + 1``, … (at most ``attempts`` runs) until
+    one brings every positioner of ``positioners`` (default: every assigned one) to its
+    target; the routes are that run's. When none does, each positioner's route comes from
+    the first run that brought it (runs with different tie orders: the supervisor checks
+    the routes against each other anyway).
 
     Examples
     --------
@@ -41,24 +55,43 @@ def planned_routes(focal_plane: FocalPlane, assignment,
     >>> sorted(routes) == list(range(7)), routes[1][0].tolist() == plane.home_poses[1].tolist()
     (True, True)
     """
+    if tolerance_deg <= 0:
+        raise ValueError(f"tolerance_deg must be positive, got {tolerance_deg}")
+    if attempts < 1:
+        raise ValueError(f"attempts must be at least 1, got {attempts}")
+    wanted = set((np.flatnonzero(assignment.target_of >= 0) if positioners is None
+                  else np.asarray(positioners, dtype=np.int64)).tolist())
+    routes: dict[int, np.ndarray] = {}
+    for attempt in range(seed, seed + attempts):
+        found, converged = _planned_run(focal_plane, assignment, tolerance_deg, attempt)
+        if wanted <= converged:
+            return found
+        for i, route in found.items():
+            routes.setdefault(i, route)
+    return routes
+
+
+def _planned_run(focal_plane: FocalPlane, assignment, tolerance_deg: float, seed: int
+                 ) -> tuple[dict[int, np.ndarray], set[int]]:
+    """One run of the reverse planner: the routes of the positioners it moved to their
+    targets, and the set of those it brought (moved or not)."""
     # imported here: the planner places what it gives up with the coordination supervisor,
     # which imports this module
     from models.hybrid import simulate
 
-    if tolerance_deg <= 0:
-        raise ValueError(f"tolerance_deg must be positive, got {tolerance_deg}")
     result = simulate(focal_plane, assignment, seed=seed, direction="reverse", record=True)
     assert result.trajectory is not None       # (record=True keeps it)
     home = np.asarray(focal_plane.home_poses, dtype=float)
+    converged = np.flatnonzero(result.converged).tolist()
     routes = {}
-    for i in np.flatnonzero(result.converged).tolist():
+    for i in converged:
         poses = np.asarray(result.trajectory[:, i, :], dtype=float)
         if np.abs(np.diff(poses, axis=0)).max(initial=0.0) == 0.0:
             continue                                     # it never moved
         points = np.array(shapely.LineString(poses).simplify(tolerance_deg).coords)
         points[0], points[-1] = home[i], assignment.poses[i]
         routes[i] = points
-    return routes
+    return routes, set(converged)
 
 
 def with_planned_routes(planned: dict[int, np.ndarray], positioners):

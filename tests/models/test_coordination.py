@@ -21,6 +21,7 @@ from models.automata import (
 from models.collisions import (
     REFINE_FACTOR,
     REFINE_LEVELS,
+    STANDING_LEVELS,
     collision_mask,
     collision_spec,
     obstacle_mask,
@@ -361,12 +362,13 @@ def test_obstacle_spec_keeps_the_states_clear_of_the_static_neighbour():
     assert 0 < spec.n_states <= p0.automaton.n_states
 
 
-def _capsules(p, subdivide=1):
-    """Every region's capsules with its sweep's samples subdivided ``subdivide`` times
-    (built from the waypoints, not by the automaton): segments, radii, labels."""
+def _capsules(p, subdivide=1, regions=None):
+    """Every region's capsules (or those of ``regions``) with its sweep's samples subdivided
+    ``subdivide`` times (built from the waypoints, not by the automaton): segments, radii,
+    labels."""
     spec, w = p.spec, p.waypoints.shape[0]
     poses, pads, labels = [], [], []
-    for r in range(p.n_regions):
+    for r in (range(p.n_regions) if regions is None else np.unique(regions).tolist()):
         if r < w:
             poses.append(p.waypoints[r][None])
             pads.append(0.0)
@@ -376,6 +378,8 @@ def _capsules(p, subdivide=1):
             poses.append(start + np.linspace(0, 1, n * subdivide + 1)[:, None] * (end - start))
             pads.append(p.step_mm / subdivide / 2)
         labels.append(np.full(poses[-1].shape[0], r))
+    if not poses:
+        return np.zeros((0, 2, 2)), np.zeros(0), np.zeros(0, dtype=np.int64)
     counts = [q.shape[0] for q in poses]
     pose = np.concatenate(poses)
     arms = list(spec.colliding_arms)
@@ -427,8 +431,11 @@ def _fine_mask_where(p0, p1, candidates, subdivide):
     # the coarse samples are fine samples: those meeting at the fine padding are fine hits
     hits = _all_pairs_hits(_padded(p0, subdivide), _padded(p1, subdivide), candidates.shape)
     hits &= candidates
-    lines_a, radius_a, region_a = _region_arms(_capsules(p0, subdivide))
-    lines_b, radius_b, region_b = _region_arms(_capsules(p1, subdivide))
+    rows, columns = np.nonzero(candidates & ~hits)
+    if rows.size == 0:
+        return hits[np.ix_(p0.state_region, p1.state_region)]
+    lines_a, radius_a, region_a = _region_arms(_capsules(p0, subdivide, rows))
+    lines_b, radius_b, region_b = _region_arms(_capsules(p1, subdivide, columns))
     a, b = np.nonzero((candidates & ~hits)[region_a][:, region_b])
     near = shapely.distance(lines_a[a], lines_b[b]) < radius_a[a] + radius_b[b]
     hits[region_a[a[near]], region_b[b[near]]] = True
@@ -458,7 +465,7 @@ def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, 
                                                                         resolution):
     p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
     p1 = positioner_automaton(PAIR, 1, (a1, b1), resolution, model=model)
-    with mock.patch.object(collisions, "REFINE_LEVELS", 1):
+    with mock.patch.multiple(collisions, REFINE_LEVELS=1, STANDING_LEVELS=1):
         mask = collision_mask(p0, p1)
     hits = _all_pairs_hits(_capsules(p0), _capsules(p1), (p0.n_regions, p1.n_regions))
     coarse = hits[np.ix_(p0.state_region, p1.state_region)]
@@ -471,16 +478,24 @@ def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, 
     assert not (_polygon_mask(p0, p1) & ~coarse).any()
 
 
-@settings(max_examples=8, deadline=None)    # the 25× oracle costs seconds an example
+def _swept(p):
+    """Which regions of automaton ``p`` are sweeps."""
+    return np.arange(p.n_regions) >= p.waypoints.shape[0]
+
+
+@settings(max_examples=8, deadline=None)    # the fine oracles cost seconds an example
 @given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140))
 def test_every_level_of_the_mask_equals_its_sampling(a0, b0, a1, b1):
-    """REFINE_LEVELS levels give the answer of sampling REFINE_FACTOR ** REFINE_LEVELS times
-    finer (path model at 45°: few regions, since the oracle compares every fine segment)."""
+    """The levels give the answer of sampling REFINE_FACTOR ** REFINE_LEVELS times finer
+    where both regions are sweeps, REFINE_FACTOR ** STANDING_LEVELS times where one stands
+    (path model at 45°: few regions, since the oracle compares every fine segment)."""
     p0 = positioner_automaton(PAIR, 0, (a0, b0), 45.0, model="path")
     p1 = positioner_automaton(PAIR, 1, (a1, b1), 45.0, model="path")
     hits = _all_pairs_hits(_capsules(p0), _capsules(p1), (p0.n_regions, p1.n_regions))
-    finest = REFINE_FACTOR ** REFINE_LEVELS
-    assert (collision_mask(p0, p1) == _fine_mask_where(p0, p1, hits, finest)).all()
+    both = _swept(p0)[:, None] & _swept(p1)[None, :]
+    moving = _fine_mask_where(p0, p1, hits & both, REFINE_FACTOR ** REFINE_LEVELS)
+    standing = _fine_mask_where(p0, p1, hits & ~both, REFINE_FACTOR ** STANDING_LEVELS)
+    assert (collision_mask(p0, p1) == (moving | standing)).all()
 
 
 @settings(max_examples=40, deadline=None)
@@ -519,7 +534,9 @@ def test_obstacle_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, m
     home = positioner_automaton(PAIR, 1, PAIR.home_poses[1], resolution)   # one waypoint
     segments, radius, _ = _capsules(home)
     static = (segments, radius, np.zeros(radius.size, dtype=np.int64))
-    hits = _all_pairs_hits(_capsules(p0, REFINE_FACTOR ** REFINE_LEVELS), static,
+    coarse = _all_pairs_hits(_capsules(p0), static, (p0.n_regions, 1))
+    finest = REFINE_FACTOR ** STANDING_LEVELS     # a sweep against a standing neighbour
+    hits = _all_pairs_hits(_capsules(p0, finest, np.flatnonzero(coarse[:, 0])), static,
                            (p0.n_regions, 1))
     assert (obstacle_mask(PAIR, p0, [1]) == hits[p0.state_region, 0]).all()
 
@@ -567,6 +584,30 @@ def test_a_pair_blocked_only_by_the_coarse_sweep_padding_is_coordinated():
     assert exact_state_clearance(plane, p, q)[allowed].min() >= \
         2 * plane.spec.safety_mm
     assert replay(plane, result.schedule()).collisions == []
+    timed = result.plan()
+    assert replay_plan(plane, timed, a.poses).collisions == []
+
+
+def test_an_arrival_next_to_a_standing_neighbour_is_decided_finer():
+    # two neighbours of a fully assigned 19-positioner plane (seed 44, positioners 1 and 2)
+    # whose targets are 0.0026 mm clear of the collision distance: as sampled 25 times finer
+    # (padding 0.005 mm) the last arrival touches the neighbour standing at its target, on
+    # every route; STANDING_LEVELS decides a sweep against a waypoint 625 times finer
+    plane = FocalPlane([[-12.5, 21.650635094610966], [12.5, 21.650635094610966]])
+    field = Targets([[-5.661323671134223, 10.56329395565116],
+                     [-1.2585951332954313, 23.569265072495956]])
+    a = Assignment.from_pairs(plane, field, [(0, 0), (1, 1)])
+    gap = clearance(plane.spec, plane.centers[0], a.poses[0], plane.centers[1], a.poses[1])
+    assert 0 < gap - 2 * plane.spec.safety_mm < 0.005
+    with mock.patch.object(collisions, "STANDING_LEVELS", REFINE_LEVELS):
+        coarse = coordination_supervisor(plane, a, model="routes")
+    assert coarse.status == "empty" and coarse.blocking_pairs == [(0, 1)]
+    result = coordination_supervisor(plane, a, model="routes")
+    assert result.status == "ok" and result.states > 0
+    p, q = (result.automata[i] for i in (0, 1))
+    allowed = ~result.collision_masks[(0, 1)]
+    assert exact_state_clearance(plane, p, q)[allowed].min() >= \
+        2 * plane.spec.safety_mm
     timed = result.plan()
     assert replay_plan(plane, timed, a.poses).collisions == []
 

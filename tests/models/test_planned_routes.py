@@ -57,3 +57,17 @@ def test_planned_routes_refuse_what_they_cannot_do(options, message):
     _, a = fully_assigned(plane, seed=0)
     with pytest.raises(ValueError, match=message):
         coordination_supervisor(plane, a, **options)
+
+
+def test_the_planner_is_run_again_until_it_brings_the_wanted_positioners():
+    # 19 positioners, seed 42: the planner's tie order of seed 0 leaves positioner 18 at home
+    # (its first attempts bring 18 of 19; seed 2 brings all)
+    plane = hex_focal_plane(19)
+    _, a = fully_assigned(plane, seed=42)
+    once = planned_routes(plane, a, positioners=[1, 18], attempts=1)
+    assert 1 in once and 18 not in once
+    routes = planned_routes(plane, a, positioners=[1, 18])
+    assert {1, 18} <= set(routes)
+    assert np.allclose(routes[18][-1], a.poses[18])
+    with pytest.raises(ValueError, match="attempts"):
+        planned_routes(plane, a, attempts=0)
