@@ -19,6 +19,7 @@ this module, not by CUDD's floating-point count).
 from __future__ import annotations
 
 import heapq
+import io
 import math
 import os
 import tempfile
@@ -221,10 +222,10 @@ def count_assignments(bdd, u, names: Sequence[str]) -> int:
         return 1 << total
     if u == bdd.false:
         return 0
-    variable, high, low, root = _node_table(bdd, u)
+    support, variable, high, low, root = _node_table(bdd, u)
     position = {level: x for x, level in enumerate(levels)}
-    where = np.array([total] + [position[bdd.level_of_var(v)] for v in variable[1:]],
-                     dtype=np.int64)            # node 1 is the constant true
+    at_support = np.array([position[bdd.level_of_var(v)] for v in support], dtype=np.int64)
+    where = np.concatenate([[total], at_support[variable[1:]]])   # node 1 is the constant
     count = np.empty(where.size + 1, dtype=object)
     count[1] = 1
     full = np.array([1 << (total - q) for q in range(total + 1)], dtype=object)
@@ -246,21 +247,24 @@ def count_assignments(bdd, u, names: Sequence[str]) -> int:
 
 
 def _node_table(bdd, u):
-    """The nodes of ``u`` as written by CUDD: per node (ids from 1, children first) its
-    variable name and its then and else children (negative: complemented), and the root."""
+    """The nodes of ``u`` as written by CUDD: its support's variable names, then per node
+    (ids from 1, children first) its variable's position in the support and its then and
+    else children (negative: complemented), and the root. (The numbers are parsed by
+    ``numpy.loadtxt``: converting the words one by one took half of a count.)"""
     with tempfile.TemporaryDirectory() as folder:
         path = os.path.join(folder, "u.dddmp")
-        bdd.dump(path, [u], filetype="dddmp")
+        bdd.dump(path, [u], filetype="dddmp")     # (dd writes one root per DDDMP file)
         with open(path) as stream:
             text = stream.read()
     header, _, body = text.partition("\n.nodes\n")
-    root = int(header.rsplit(".rootids", 1)[1].split()[0])
-    words = body.rsplit(".end", 1)[0].split()
-    ids = np.array(words[0::5], dtype=np.int64)
-    if not np.array_equal(ids, np.arange(1, ids.size + 1)):
+    fields = dict(line.split(maxsplit=1) for line in header.splitlines() if " " in line)
+    root = int(fields[".rootids"].split()[0])
+    support = fields[".suppvarnames"].split()
+    table = np.loadtxt(io.StringIO(body.rsplit(".end", 1)[0]), dtype=np.int64,
+                       usecols=(0, 2, 3, 4), ndmin=2)
+    if not np.array_equal(table[:, 0], np.arange(1, table.shape[0] + 1)):
         raise RuntimeError("unexpected node numbering in CUDD's DDDMP output")
-    return (words[1::5], np.array(words[3::5], dtype=np.int64),
-            np.array(words[4::5], dtype=np.int64), root)
+    return support, table[:, 1], table[:, 2], table[:, 3], root
 
 
 _SEARCH_EXPANSIONS = 5_000
@@ -924,19 +928,25 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
     def saturate(start, step, relations, within=None, closed=None):
         """Everything reached from ``start`` by ``step`` (image or preimage) through the
         groups' relations, inside ``within`` if given: each group is saturated in turn (its
-        local fixpoint before the next group), rounds until nothing is added. ``closed``:
-        per group, whether its relation is closed transitively, so that one step reaches
-        its local fixpoint. (Stepping from the whole set, not from the states added since the
-        group's last turn: the smaller sets make larger BDDs, 30 % slower at 19
-        positioners.)"""
+        local fixpoint before the next group) until every group has been saturated since
+        the last one that added states. ``closed``: per group, whether its relation is
+        closed transitively, so that one step reaches its local fixpoint. Rounds go through
+        the groups in variable order and back again: what a round adds at one end of the
+        order reaches the other end in the next round instead of two (37 positioners: 6
+        rounds instead of 7, 45 s instead of 70 s); a group saturated since the last
+        addition is not stepped again, and the search stops when all are.
+        (Stepping from the whole set, not from the states added since the group's last turn:
+        the smaller sets make larger BDDs, 30 % slower at 19 positioners.)"""
         reached = start if within is None else start & within
         one_step = closed if closed is not None else [False] * len(groups)
-        changed = True
-        while changed:
-            changed = False
-            for g, relation, jumps in zip(groups, relations, one_step):
-                if relation == bdd.false:
+        visits = [(x, g, relation, jumps) for x, (g, relation, jumps)
+                  in enumerate(zip(groups, relations, one_step)) if relation != bdd.false]
+        since: set[int] = set()   # the groups saturated since the last one that added
+        while len(since) < len(visits):
+            for x, g, relation, jumps in visits:
+                if x in since:
                     continue
+                added = False
                 frontier = reached
                 while True:
                     frontier = step(bdd, enc, g.components, relation, frontier) & ~reached
@@ -945,10 +955,14 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                     if frontier == bdd.false:
                         break
                     reached |= frontier
-                    changed = True
+                    added = True
                     check("searching the state space")
                     if jumps:
                         break
+                since = {x} if added else since | {x}
+                if len(since) == len(visits):
+                    break
+            visits.reverse()
         return reached
 
     every = [g.relation for g in groups]
