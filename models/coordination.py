@@ -238,7 +238,20 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                                          max_states=max_states, engine=engine,
                                          max_nodes=max_nodes, order=order,
                                          pair_check=pair_check))
-    engine = available_engine(engine, stacklevel=3)
+    return _coordination(focal_plane, assignment, routes, still_poses,
+                         dict(resolution_deg=resolution_deg, model=model,
+                              max_states=max_states, engine=engine, max_nodes=max_nodes,
+                              order=order, pair_check=pair_check))
+
+
+def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, options: dict,
+                  previous: CoordinationResult | None = None) -> CoordinationResult:
+    """:func:`coordination_supervisor` with explicit routes. ``previous``: a result on the
+    same plane and assignment whose automata (and the masks of pairs of them) are reused
+    where a positioner's automaton comes out the same."""
+    resolution_deg, model = options["resolution_deg"], options["model"]
+    engine = available_engine(options["engine"], stacklevel=4)
+    order, max_states, max_nodes = options["order"], options["max_states"], options["max_nodes"]
     if order not in ORDERS:
         raise ValueError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
     started = time.perf_counter()
@@ -247,6 +260,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     def build(i: int) -> PositionerAutomaton:
         a = positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg, model,
                                  routes=_routes_of(routes, i, focal_plane, assignment.poses[i]))
+        old = None if previous is None else previous.automata.get(i)
+        if old is not None and _same_geometry(a, old):
+            return old
         _ = a.region_capsules  # build (and cache) the geometry here: timings split cleanly
         return a
 
@@ -254,11 +270,11 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
     geometry_done = time.perf_counter()
     is_assigned = assignment.target_of >= 0
     reasons, obstacle_specs, pair_masks = _specifications(focal_plane, automata, is_assigned,
-                                                          still_poses)
+                                                          still_poses, previous)
     specs_done = time.perf_counter()
 
     blocking: list[tuple[int, int]] = []
-    if not reasons and pair_check:
+    if not reasons and options["pair_check"]:
         blocking = _blocking_pairs(automata, pair_masks, obstacle_specs)
         reasons += [f"positioners {i} and {j} block each other (their pair has no complete "
                     "coordination)" for i, j in blocking]
@@ -285,11 +301,25 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                               blocking_pairs=blocking)
 
 
+def _same_geometry(a: PositionerAutomaton, b: PositionerAutomaton) -> bool:
+    """Whether two automata of one positioner have the same states, moves and geometry."""
+    return (a.model == b.model and a.step_mm == b.step_mm
+            and np.array_equal(a.waypoints, b.waypoints)
+            and np.array_equal(a.segments, b.segments)
+            and np.array_equal(a.state_region, b.state_region)
+            and a.automaton.events == b.automaton.events
+            and np.array_equal(a.automaton.src, b.automaton.src)
+            and np.array_equal(a.automaton.event, b.automaton.event)
+            and np.array_equal(a.automaton.dst, b.automaton.dst))
+
+
 def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutomaton],
-                    is_assigned: np.ndarray, still_poses):
+                    is_assigned: np.ndarray, still_poses,
+                    previous: CoordinationResult | None = None):
     """The obstacle specs (static neighbours) and pair masks (assigned neighbours) of the
     positioners' automata, with the reasons the plane is empty before any synthesis (a
-    target or home pose in collision)."""
+    target or home pose in collision). A pair whose two automata are ``previous``'s keeps
+    its mask (every neighbour pair was measured there: one without a mask is clear)."""
     reasons: list[str] = []
     obstacle_specs: dict[int, Automaton] = {}
     pair_masks: dict[tuple[int, int], np.ndarray] = {}
@@ -311,7 +341,13 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
     for i, j in focal_plane.neighbours.tolist():
         if not (is_assigned[i] and is_assigned[j]):
             continue
-        mask = collision_mask(automata[i], automata[j])
+        if previous is not None and all(automata[k] is previous.automata.get(k)
+                                        for k in (i, j)):
+            mask = previous.collision_masks.get((i, j))
+            if mask is None:
+                continue
+        else:
+            mask = collision_mask(automata[i], automata[j])
         if not mask.any():
             continue
         if mask[automata[i].target_state, automata[j].target_state]:
@@ -371,14 +407,13 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
     if still_poses is not None:
         raise ValueError("routes='planned' plans with the free positioners at home: "
                          "still_poses cannot be given")
-    result = coordination_supervisor(focal_plane, assignment, **options)
+    result = _coordination(focal_plane, assignment, None, None, options)
     members: set[int] = set()
     while not (wanted := _blocked_positioners(result)) <= members:
         members |= wanted
         planned = planned_routes(focal_plane, assignment, positioners=sorted(members))
-        result = coordination_supervisor(focal_plane, assignment,
-                                         routes=with_planned_routes(planned, members),
-                                         **options)
+        result = _coordination(focal_plane, assignment, with_planned_routes(planned, members),
+                               None, options, previous=result)
     return result
 
 

@@ -1,12 +1,14 @@
 """Routes from the reverse planner for pairs that block on the default routes."""
 
+from unittest import mock
+
 import numpy as np
 import pytest
 
 from assignment.scenarios import fully_assigned
 from models import hex_focal_plane
 from models.coordination import coordination_supervisor
-from models.planned_routes import planned_routes
+from models.planned_routes import planned_routes, with_planned_routes
 from models.plans import replay_plan
 
 pytest.importorskip("dd.cudd")
@@ -71,3 +73,27 @@ def test_the_planner_is_run_again_until_it_brings_the_wanted_positioners():
     assert np.allclose(routes[18][-1], a.poses[18])
     with pytest.raises(ValueError, match="attempts"):
         planned_routes(plane, a, attempts=0)
+
+
+def test_the_planned_pass_reuses_only_what_did_not_change():
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=17)
+    planned = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
+                                      engine="auto", routes="planned")
+    routes = with_planned_routes(planned_routes(plane, a, positioners=[4, 5]), [4, 5])
+    fresh = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
+                                    engine="auto", routes=routes)
+    assert (planned.status, planned.states, planned.transitions) == \
+        (fresh.status, fresh.states, fresh.transitions)
+    assert sorted(planned.collision_masks) == sorted(fresh.collision_masks)
+    for pair, mask in fresh.collision_masks.items():
+        assert np.array_equal(planned.collision_masks[pair], mask)
+    # the second pass measures again only the pairs with a positioner given a planned route
+    from models import coordination
+    pairs = [tuple(p) for p in plane.neighbours.tolist()]
+    with mock.patch.object(coordination, "collision_mask",
+                           wraps=coordination.collision_mask) as measured:
+        coordination_supervisor(plane, a, resolution_deg=30, model="routes", engine="auto",
+                                routes="planned")
+    touched = [p for p in pairs if set(p) & {4, 5}]
+    assert measured.call_count == len(pairs) + len(touched)
