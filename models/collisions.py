@@ -240,23 +240,35 @@ def _descend(out: np.ndarray, sides, moves: tuple[bool, bool], levels: int, ca: 
     does not move, ``moves``, keeps its one capsule)."""
     (automaton_a, capsules_a), (automaton_b, capsules_b) = sides
     finest = REFINE_FACTOR ** levels
-    m_a, m_b = (REFINE_FACTOR if moving else 1 for moving in moves)
     sure = (_radius_at(automaton_a, capsules_a, ca, finest)
-            + _radius_at(automaton_b, capsules_b, cb, finest))[:, None, None]
-    at_a = at_b = np.zeros(ca.size, dtype=np.int64)   # fine offsets at the level before
-    for level in range(1, levels + 1):
-        if ca.size == 0:
-            return
+            + _radius_at(automaton_b, capsules_b, cb, finest))
+    start = np.zeros(ca.size, dtype=np.int64)       # fine offsets at the level before
+    _descend_from(out, sides, moves, levels, 1, (ca, cb, start, start, sure))
+
+
+def _descend_from(out: np.ndarray, sides, moves: tuple[bool, bool], levels: int, level: int,
+                  pairs) -> None:
+    """:func:`_descend` from ``level`` on, for capsule ``pairs`` ``(ca, cb, at_a, at_b,
+    sure)``: the capsules of that level inside them, at most ``_CHUNK`` pairs at a time,
+    depth first (what meets at a level can be many times what met at the one before)."""
+    (automaton_a, capsules_a), (automaton_b, capsules_b) = sides
+    m_a, m_b = (REFINE_FACTOR if moving else 1 for moving in moves)
+    for begin in range(0, pairs[0].size, _CHUNK):
+        ca, cb, at_a, at_b, sure = (x[begin:begin + _CHUNK] for x in pairs)
         fine_a = _fine_once(automaton_a, capsules_a, ca, at_a, m_a, level)
         fine_b = _fine_once(automaton_b, capsules_b, cb, at_b, m_b, level)
         gap = _fine_gaps(fine_a, fine_b)
-        decided = (gap < sure).any(axis=(1, 2))
+        decided = (gap < sure[:, None, None]).any(axis=(1, 2))
         out[capsules_a[2][ca[decided]], capsules_b[2][cb[decided]]] = True
+        if level == levels:
+            continue
         meet = gap < (fine_a[1] + fine_b[1])[:, None, None]
         meet &= ~out[capsules_a[2][ca], capsules_b[2][cb]][:, None, None]
         p, u, v = np.nonzero(meet)
-        ca, cb, sure = ca[p], cb[p], sure[p]
-        at_a, at_b = at_a[p] * m_a + u - m_a // 2, at_b[p] * m_b + v - m_b // 2
+        if p.size:
+            _descend_from(out, sides, moves, levels, level + 1,
+                          (ca[p], cb[p], at_a[p] * m_a + u - m_a // 2,
+                           at_b[p] * m_b + v - m_b // 2, sure[p]))
 
 
 def _fine_once(automaton: PositionerAutomaton | None, capsules, index, at, factor: int,

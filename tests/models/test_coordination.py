@@ -498,6 +498,19 @@ def test_every_level_of_the_mask_equals_its_sampling(a0, b0, a1, b1):
     assert (collision_mask(p0, p1) == (moving | standing)).all()
 
 
+@settings(max_examples=10, deadline=None)
+@given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
+       st.integers(1, 40))
+def test_the_levels_in_small_chunks_give_the_same_mask(a0, b0, a1, b1, chunk):
+    """The fine levels go depth first, ``_CHUNK`` capsule pairs at a time (bounded memory):
+    any chunk size gives the same mask."""
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), 30.0, model="routes")
+    p1 = positioner_automaton(PAIR, 1, (a1, b1), 30.0, model="routes")
+    whole = collision_mask(p0, p1)
+    with mock.patch.object(collisions, "_CHUNK", chunk):
+        assert np.array_equal(collision_mask(p0, p1), whole)
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.sampled_from(["grid", "routes"]),
        st.sampled_from([20.0, 45.0]), st.sampled_from([1, 3, 5, 7]), st.integers(0, 2**32 - 1))
