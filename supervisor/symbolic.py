@@ -516,15 +516,19 @@ class SymbolicSupervisor:
         bdd, enc = p.bdd, p.enc
         covered = [p.marked & self._set]
         owner = []
+        visits = list(zip(p.groups, p.closed))
         while (p.init & covered[-1]) == bdd.false:
             before = covered[-1]
-            for g, closed in zip(p.groups, p.closed):
+            for g, closed in visits:
                 new = _preimage(bdd, enc, g.components, closed, covered[-1]) & self._set
                 if (new & ~covered[-1]) != bdd.false:
                     covered.append(covered[-1] | new)
                     owner.append(g)
+                    if (p.init & new) != bdd.false:
+                        break
             if covered[-1] == before:
                 raise ValueError("no marked state is reachable")
+            visits.reverse()          # (as in the synthesis: there and back)
         state = tuple(int(a.init) for a in self.components)
         events: list[str] = []
         for t in range(len(owner) - 1, -1, -1):
