@@ -291,9 +291,10 @@ class SymbolicSupervisor:
         Wall time of the synthesis.
     """
 
-    def __init__(self, problem: _Problem, set_, seconds: float):
+    def __init__(self, problem: _Problem, set_, seconds: float, history=None):
         self._problem = problem
         self._set = set_
+        self._history = history
         self.components = problem.components
         self.events = problem.events
         self.seconds = seconds
@@ -509,7 +510,49 @@ class SymbolicSupervisor:
         if self.n_states == 0:
             raise ValueError("an empty supervisor accepts nothing")
         found = self._searched_string(max_expansions)
+        if found is None and self._history is not None:
+            found = self._retraced_string()
         return found if found is not None else self._macro_string()
+
+    def _retraced_string(self) -> list[str] | None:
+        """Where the supervisor is the reachable set: back from a marked state through the
+        search that found it. Each step of the search added the states one move (or one
+        closed move) of a group leads to from the set before; a state first added at step
+        ``t`` has a source in the set before step ``t``, found by one preimage of that state
+        alone, and the closed moves are unrolled by :meth:`_walk` (their intermediate
+        states are reachable: in the supervisor). None if an unrolling fails."""
+        p = self._problem
+        bdd, enc = p.bdd, p.enc
+        sets = [p.init] + [reached for _, _, reached in self._history]
+        state = enc.decode(next(bdd.pick_iter(p.marked & self._set, care_vars=p.current)))
+        t = self._first_holding(sets, state)
+        steps = []
+        while t > 0:
+            x, relation, _ = self._history[t - 1]
+            group = p.groups[x]
+            cube = bdd.cube(enc.assignment(state))
+            sources = _preimage(bdd, enc, group.components, relation, cube) & sets[t - 1]
+            state = enc.decode(next(bdd.pick_iter(sources, care_vars=p.current)))
+            steps.append((state, group, cube))
+            t = self._first_holding(sets[:t], state)
+        events: list[str] = []
+        for source, group, cube in reversed(steps):
+            walked = self._walk(source, group, cube)
+            if walked is None:
+                return None
+            events += walked[1]
+        return events
+
+    def _first_holding(self, sets: list, state: tuple) -> int:
+        """The first of the growing ``sets`` that holds ``state`` (the last one must)."""
+        low, high = 0, len(sets) - 1
+        while low < high:
+            middle = (low + high) // 2
+            if self._member(state, sets[middle]):
+                high = middle
+            else:
+                low = middle + 1
+        return low
 
     def _macro_string(self) -> list[str]:
         p = self._problem
@@ -929,7 +972,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                 return relation, False
             closed = longer
 
-    def saturate(start, step, relations, within=None, closed=None):
+    def saturate(start, step, relations, within=None, closed=None, history=None):
         """Everything reached from ``start`` by ``step`` (image or preimage) through the
         groups' relations, inside ``within`` if given: each group is saturated in turn (its
         local fixpoint before the next group) until every group has been saturated since
@@ -960,6 +1003,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                         break
                     reached |= frontier
                     added = True
+                    if history is not None:
+                        history.append((x, relation, reached))
                     check("searching the state space")
                     if jumps:
                         break
@@ -993,11 +1038,13 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
 
     if init_excluded:
         return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
-    reach = saturate(init, _image, closed_every, closed=every_closed)  # valid, never excluded
+    history: list = []       # how the search grew the reachable set: the plan's guide
+    reach = saturate(init, _image, closed_every, closed=every_closed,  # valid, never excluded
+                     history=history)
     if goal == "reversible" and (reach & marked) == bdd.false:
         reach = bdd.false
     if goal != "supcon":
-        return SymbolicSupervisor(problem, reach, time.perf_counter() - started)
+        return SymbolicSupervisor(problem, reach, time.perf_counter() - started, history)
     closed_uncontrollable, uncontrollable_closed = _split_pairs(
         [transitive(g, r) for g, r in zip(groups, uncontrollable)])
     good = reach
@@ -1017,7 +1064,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
     if (init & good) == bdd.false:
         sup = bdd.false
     elif good == reach:
-        sup = reach
+        return SymbolicSupervisor(problem, reach, time.perf_counter() - started, history)
     else:
         sup = saturate(init, _image, every, good)
     return SymbolicSupervisor(problem, sup, time.perf_counter() - started)

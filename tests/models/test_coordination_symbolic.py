@@ -123,3 +123,20 @@ def test_a_blocking_pair_is_named_without_synthesizing_the_component():
     full = coordination_supervisor(plane, a, resolution_deg=15, pair_check=False,
                                    engine="symbolic")
     assert full.status == "empty" and full.components[0].status == "empty"
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_the_string_retraced_through_the_search_is_accepted_and_replays_clean(seed):
+    """Where the supervisor is the reachable set, the search that found it is kept, and a
+    string back from a marked state through it is accepted (as the macro string is)."""
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=seed)
+    result = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
+                                     engine="symbolic")
+    assert result.status == "ok"
+    for component in result.components:
+        sup = component.supervisor
+        retraced = sup._retraced_string()
+        assert retraced is not None and sup.accepts(retraced)
+        assert sup.accepts(sup._macro_string())
+        assert sup.accepted_string(max_expansions=0) == retraced
