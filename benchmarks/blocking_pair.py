@@ -22,16 +22,15 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
 from models import clearance, hex_focal_plane  # noqa: E402
-from models.automata import PositionerAutomaton, default_routes, positioner_automaton  # noqa: E402
+from models.automata import PositionerAutomaton, positioner_automaton  # noqa: E402
 from models.collisions import collision_mask  # noqa: E402
-from models.planned_routes import planned_routes  # noqa: E402
+from models.planned_routes import planned_routes, with_planned_routes  # noqa: E402
+from supervisor.reachability import reachable_mask  # noqa: E402
 
 
 def reaches(p: PositionerAutomaton, start: int, goal: int, blocked: np.ndarray) -> bool:
@@ -40,9 +39,7 @@ def reaches(p: PositionerAutomaton, start: int, goal: int, blocked: np.ndarray) 
     if not (free[start] and free[goal]):
         return False
     keep = free[a.src] & free[a.dst]
-    graph = csr_matrix((np.ones(int(keep.sum())), (a.src[keep], a.dst[keep])),
-                       shape=(a.n_states, a.n_states))
-    return goal in set(breadth_first_order(graph, start, return_predecessors=False).tolist())
+    return bool(reachable_mask(a.n_states, a.src[keep], a.dst[keep], np.array([start]))[goal])
 
 
 def waiting_places(mover, waiter, blocked_by) -> list[int]:
@@ -71,12 +68,10 @@ def main(argv=None) -> int:
     if (i, j) not in {tuple(p) for p in plane.neighbours.tolist()}:
         parser.error(f"positioners {i} and {j} are not neighbours")
     planned = planned_routes(plane, a, positioners=[i, j])
-    automata = {}
-    for k in (i, j):
-        routes = default_routes(plane.home_poses[k], a.poses[k]) + (
-            [planned[k]] if k in planned else [])
-        automata[k] = positioner_automaton(plane, k, a.poses[k], 15.0, "routes",
-                                           routes=routes)
+    routes = with_planned_routes(planned, [i, j])
+    automata = {k: positioner_automaton(plane, k, a.poses[k], 15.0, "routes",
+                                        routes=routes(k, plane.home_poses[k], a.poses[k]))
+                for k in (i, j)}
     p, q = automata[i], automata[j]
     mask = collision_mask(p, q)
     gap = float(clearance(plane.spec, plane.centers[i], a.poses[i], plane.centers[j],

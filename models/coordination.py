@@ -409,9 +409,11 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
                          "still_poses cannot be given")
     result = _coordination(focal_plane, assignment, None, None, options)
     members: set[int] = set()
+    runs: dict = {}                 # the planner's runs, by seed: each made once
     while not (wanted := _blocked_positioners(result)) <= members:
         members |= wanted
-        planned = planned_routes(focal_plane, assignment, positioners=sorted(members))
+        planned = planned_routes(focal_plane, assignment, positioners=sorted(members),
+                                 runs=runs)
         result = _coordination(focal_plane, assignment, with_planned_routes(planned, members),
                                None, options, previous=result)
     return result

@@ -35,7 +35,8 @@ seed 0 had left one of their positioners short."""
 def planned_routes(focal_plane: FocalPlane, assignment,
                    tolerance_deg: float = PLANNED_TOLERANCE_DEG,
                    seed: int = 0, positioners=None,
-                   attempts: int = PLANNER_ATTEMPTS) -> dict[int, np.ndarray]:
+                   attempts: int = PLANNER_ATTEMPTS,
+                   runs: dict | None = None) -> dict[int, np.ndarray]:
     """Per positioner that the reverse planner brings to its target: its path from home to
     the target as waypoints ``(k, 2)``, first home and last the target exactly.
 
@@ -43,7 +44,8 @@ def planned_routes(focal_plane: FocalPlane, assignment,
     one brings every positioner of ``positioners`` (default: every assigned one) to its
     target; the routes are that run's. When none does, each positioner's route comes from
     the first run that brought it (runs with different tie orders: the supervisor checks
-    the routes against each other anyway).
+    the routes against each other anyway). ``runs``: a dict kept across calls on the same
+    plane, assignment and tolerance, so that each seed's run is made once.
 
     Examples
     --------
@@ -61,9 +63,12 @@ def planned_routes(focal_plane: FocalPlane, assignment,
         raise ValueError(f"attempts must be at least 1, got {attempts}")
     wanted = set((np.flatnonzero(assignment.target_of >= 0) if positioners is None
                   else np.asarray(positioners, dtype=np.int64)).tolist())
+    runs = {} if runs is None else runs
     routes: dict[int, np.ndarray] = {}
     for attempt in range(seed, seed + attempts):
-        found, converged = _planned_run(focal_plane, assignment, tolerance_deg, attempt)
+        if attempt not in runs:
+            runs[attempt] = _planned_run(focal_plane, assignment, tolerance_deg, attempt)
+        found, converged = runs[attempt]
         if wanted <= converged:
             return found
         for i, route in found.items():

@@ -524,7 +524,7 @@ class SymbolicSupervisor:
         p = self._problem
         bdd, enc = p.bdd, p.enc
         sets = [p.init] + [reached for _, _, reached in self._history]
-        state = enc.decode(next(bdd.pick_iter(p.marked & self._set, care_vars=p.current)))
+        state = self._pick(p.marked & self._set)
         t = self._first_holding(sets, state)
         steps = []
         while t > 0:
@@ -532,7 +532,7 @@ class SymbolicSupervisor:
             group = p.groups[x]
             cube = bdd.cube(enc.assignment(state))
             sources = _preimage(bdd, enc, group.components, relation, cube) & sets[t - 1]
-            state = enc.decode(next(bdd.pick_iter(sources, care_vars=p.current)))
+            state = self._pick(sources)
             steps.append((state, group, cube))
             t = self._first_holding(sets[:t], state)
         events: list[str] = []
@@ -542,6 +542,11 @@ class SymbolicSupervisor:
                 return None
             events += walked[1]
         return events
+
+    def _pick(self, u) -> tuple:
+        """One state of the (non-empty) BDD ``u``."""
+        p = self._problem
+        return p.enc.decode(next(p.bdd.pick_iter(u, care_vars=p.current)))
 
     def _first_holding(self, sets: list, state: tuple) -> int:
         """The first of the growing ``sets`` that holds ``state`` (the last one must)."""
@@ -622,14 +627,14 @@ class SymbolicSupervisor:
                 raise ValueError("no marked state is reachable")
             layers.append(frontier)
             seen |= frontier
-        goal = p.enc.decode(next(bdd.pick_iter(layers[-1] & p.marked, care_vars=p.current)))
+        goal = self._pick(layers[-1] & p.marked)
         events: list[str] = []
         for layer in reversed(layers[:-1]):
             cube = bdd.cube(self._problem.enc.assignment(goal))
             for event in p.events:
                 sources = _preimage(bdd, enc, p.owners[event], p.per_event[event], cube) & layer
                 if sources != bdd.false:
-                    goal = p.enc.decode(next(bdd.pick_iter(sources, care_vars=p.current)))
+                    goal = self._pick(sources)
                     events.append(event)
                     break
         events.reverse()

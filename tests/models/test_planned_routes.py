@@ -97,3 +97,19 @@ def test_the_planned_pass_reuses_only_what_did_not_change():
                                 routes="planned")
     touched = [p for p in pairs if set(p) & {4, 5}]
     assert measured.call_count == len(pairs) + len(touched)
+
+
+def test_runs_kept_across_calls_are_made_once():
+    plane = hex_focal_plane(19)
+    _, a = fully_assigned(plane, seed=42)
+    from models import planned_routes as module
+    runs: dict = {}
+    with mock.patch.object(module, "_planned_run", wraps=module._planned_run) as made:
+        first = planned_routes(plane, a, positioners=[1], runs=runs)
+        again = planned_routes(plane, a, positioners=[1, 18], runs=runs)
+    # seed 0 brings 1, seeds 0 and 1 leave 18 short, seed 2 brings both: three runs in all
+    assert made.call_count == 3 and sorted(runs) == [0, 1, 2]
+    assert 18 not in first and 18 in again
+    fresh = planned_routes(plane, a, positioners=[1, 18])
+    assert sorted(fresh) == sorted(again)
+    assert all(np.array_equal(again[i], fresh[i]) for i in fresh)
