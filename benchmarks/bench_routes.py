@@ -129,6 +129,10 @@ def main(argv=None) -> int:
     parser.add_argument("--jsonl", type=Path,
                         help="append each finished case here, and skip the cases it holds "
                              "(a run that stopped resumes)")
+    parser.add_argument("--rerun", nargs="+", default=[], metavar="STATUS",
+                        choices=("empty", "timeout", "over_limit", "failed"),
+                        help="run again the cases --jsonl holds with one of these statuses "
+                             "(the new row is appended and replaces the old)")
     args = parser.parse_args(argv)
     header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
               f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per synthesis")
@@ -144,9 +148,11 @@ def main(argv=None) -> int:
                 n=n, seed=seed, model="hybrid", **hybrid_row(n, seed)))
             hybrid.append(h)
             for model in args.models:
-                r = done.get((n, seed, model)) or _saved(args.jsonl, dict(
-                    n=n, seed=seed, model=model,
-                    **run_case(n, seed, model, args.resolution, args.budget)))
+                r = done.get((n, seed, model))
+                if r is None or r["status"] in args.rerun:
+                    r = _saved(args.jsonl, dict(
+                        n=n, seed=seed, model=model,
+                        **run_case(n, seed, model, args.resolution, args.budget)))
                 rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
                 cells = [f"{r[k]:.2f}" if k in r else "—" for k in
                          ("duration", "bound", "ratio", "sequential")]

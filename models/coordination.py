@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +49,7 @@ class ComponentResult:
     supervisor: Any = field(default=None, repr=False)  # Automaton or SymbolicSupervisor
     engine: str = "explicit"
     nodes: int = 0                   # BDD nodes of a symbolic supervisor
+    unreached: tuple[int, ...] = ()  # empty and symbolic: positioners that never arrive
 
 
 @dataclass
@@ -389,7 +391,7 @@ def _component(part: Part, assigned: list[int]) -> ComponentResult:
     reason = {"ok": "", "empty": "no complete coordination"}.get(part.status, str(part.error))
     return ComponentResult(positioners, part.plant_states, part.n_states, part.n_transitions,
                            part.seconds, part.status, reason, part.supervisor, part.engine,
-                           part.n_nodes)
+                           part.n_nodes, tuple(assigned[k] for k in part.unreached))
 
 
 def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
@@ -410,7 +412,7 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
     result = _coordination(focal_plane, assignment, None, None, options)
     members: set[int] = set()
     runs: dict = {}                 # the planner's runs, by seed: each made once
-    while not (wanted := _blocked_positioners(result)) <= members:
+    while not (wanted := _blocked_positioners(result, members)) <= members:
         members |= wanted
         planned = planned_routes(focal_plane, assignment, positioners=sorted(members),
                                  runs=runs)
@@ -419,11 +421,22 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
     return result
 
 
-def _blocked_positioners(result: CoordinationResult) -> set[int]:
-    """The positioners of the blocking pairs and of the components without a complete
-    coordination."""
-    return ({i for pair in result.blocking_pairs for i in pair}
-            | {i for c in result.components if c.status == "empty" for i in c.positioners})
+def _blocked_positioners(result: CoordinationResult, members: set[int]) -> set[int]:
+    """The positioners of the blocking pairs; of a component without a complete
+    coordination, those that never arrive (:attr:`ComponentResult.unreached`) and their
+    conflicting neighbours, or all its positioners once these have planned routes (or
+    when the engine cannot say who never arrives)."""
+    wanted = {i for pair in result.blocking_pairs for i in pair}
+    near: dict[int, set[int]] = defaultdict(set)
+    for i, j in result.conflict_pairs:
+        near[i].add(j)
+        near[j].add(i)
+    for c in result.components:
+        if c.status != "empty":
+            continue
+        suspects = set(c.unreached).union(*(near[i] for i in c.unreached))
+        wanted |= suspects if not suspects <= members else set(c.positioners)
+    return wanted
 
 
 def _routes_of(routes, i: int, focal_plane: FocalPlane, target):

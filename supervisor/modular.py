@@ -175,6 +175,12 @@ class Part:
         """BDD nodes of a symbolic part's supervisor (0 for an explicit one)."""
         return getattr(self.supervisor, "n_nodes", 0)
 
+    @property
+    def unreached(self) -> tuple[int, ...]:
+        """An empty symbolic part's plants (problem indices) that reach no marked state in
+        any reachable state (:attr:`SymbolicSupervisor.unreached`); () otherwise."""
+        return tuple(self.plants[k] for k in getattr(self.supervisor, "unreached", ()))
+
 
 @dataclass
 class ProductSupervisor:

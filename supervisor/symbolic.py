@@ -289,12 +289,19 @@ class SymbolicSupervisor:
     events : tuple of str
     seconds : float
         Wall time of the synthesis.
+    unreached : tuple of int
+        For an empty supervisor: the plant components none of whose marked states any
+        reachable state holds (those that can never finish, whatever the others do); empty
+        when each can finish on its own but not all together, or when the supervisor is not
+        empty.
     """
 
-    def __init__(self, problem: _Problem, set_, seconds: float, history=None):
+    def __init__(self, problem: _Problem, set_, seconds: float, history=None,
+                 unreached: tuple[int, ...] = ()):
         self._problem = problem
         self._set = set_
         self._history = history
+        self.unreached = unreached
         self.components = problem.components
         self.events = problem.events
         self.seconds = seconds
@@ -1047,7 +1054,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
     reach = saturate(init, _image, closed_every, closed=every_closed,  # valid, never excluded
                      history=history)
     if goal == "reversible" and (reach & marked) == bdd.false:
-        reach = bdd.false
+        return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started,
+                                  unreached=_unreached(problem, reach, n_plants))
     if goal != "supcon":
         return SymbolicSupervisor(problem, reach, time.perf_counter() - started, history)
     closed_uncontrollable, uncontrollable_closed = _split_pairs(
@@ -1067,9 +1075,16 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             break
         good = next_good
     if (init & good) == bdd.false:
-        sup = bdd.false
-    elif good == reach:
+        return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started,
+                                  unreached=_unreached(problem, reach, n_plants))
+    if good == reach:
         return SymbolicSupervisor(problem, reach, time.perf_counter() - started, history)
-    else:
-        sup = saturate(init, _image, every, good)
+    sup = saturate(init, _image, every, good)
     return SymbolicSupervisor(problem, sup, time.perf_counter() - started)
+
+
+def _unreached(problem: _Problem, reach, n_plants: int) -> tuple[int, ...]:
+    """The plants none of whose marked states a state of ``reach`` holds."""
+    enc, false = problem.enc, problem.bdd.false
+    return tuple(k for k in range(n_plants)
+                 if (reach & enc.states(k, problem.components[k].marked)) == false)

@@ -113,3 +113,29 @@ def test_runs_kept_across_calls_are_made_once():
     fresh = planned_routes(plane, a, positioners=[1, 18])
     assert sorted(fresh) == sorted(again)
     assert all(np.array_equal(again[i], fresh[i]) for i in fresh)
+
+
+def _empty_component(positioners, unreached=()):
+    from models.coordination import ComponentResult
+    return ComponentResult(tuple(positioners), 1, 0, 0, 0.0, "empty", unreached=unreached)
+
+
+@pytest.mark.parametrize("members, unreached, wanted", [
+    (set(), (2,), {1, 2, 3}),            # who never arrives, and its conflicting neighbours
+    ({1, 2, 3}, (2,), {0, 1, 2, 3, 4}),  # those planned already: the whole component
+    (set(), (), {0, 1, 2, 3, 4}),        # nobody in particular: the whole component
+    (set(), (0, 4), {0, 1, 3, 4}),
+])
+def test_an_empty_component_plans_who_never_arrives_first(members, unreached, wanted):
+    from models.coordination import CoordinationResult, _blocked_positioners
+    ring = [(0, 1), (1, 2), (2, 3), (3, 4), (0, 4)]
+    result = CoordinationResult("empty", "", 0, 0, [_empty_component(range(5), unreached)],
+                                {}, conflict_pairs=ring)
+    assert _blocked_positioners(result, members) == wanted
+
+
+def test_a_blocking_pair_is_planned_whatever_the_components():
+    from models.coordination import CoordinationResult, _blocked_positioners
+    result = CoordinationResult("empty", "", 0, 0, [], {}, blocking_pairs=[(5, 6)],
+                                conflict_pairs=[(5, 6)])
+    assert _blocked_positioners(result, set()) == {5, 6}

@@ -156,6 +156,33 @@ def test_reachable_part_equals_the_explicit_product_without_the_excluded_pairs(c
         assert set(reach.states()) == {tuple(t) for t in explicit.state_tuples().tolist()}
 
 
+def _never_marked(plants, forbidden) -> tuple[int, ...]:
+    """The explicit model of ``unreached``: the components never in a marked state in the
+    reachable product without the excluded pairs."""
+    reach = _reachable_without(plants, forbidden)
+    if reach.n_states == 0:
+        return tuple(range(len(plants)))
+    tuples = reach.state_tuples()
+    return tuple(k for k, a in enumerate(plants) if not a.marked[tuples[:, k]].any())
+
+
+@settings(max_examples=80, deadline=None)
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1), st.booleans())
+def test_an_empty_supervisor_names_the_plants_that_never_reach_a_marked_state(case, seed,
+                                                                             undo):
+    plant = _undoable(case[0]) if undo else case[0]
+    other = renamed_copy(plant)
+    forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.4
+    if undo:
+        forbidden = _closed_under_uncontrollable(forbidden, plant, other)
+    sup = symbolic_supcon([plant, other], [], exclusions=[(0, 1, forbidden)],
+                          reversible=undo)
+    if sup.n_states:
+        assert sup.unreached == ()
+    elif not forbidden[plant.init, other.init]:
+        assert sup.unreached == _never_marked([plant, other], forbidden)
+
+
 def _undoable(automaton: Automaton) -> Automaton:
     """The automaton with each transition ``s -e-> d`` undone by ``d -e~k-> s`` (``k`` its
     number), the undoing events controllable: every reachable state can return to the
