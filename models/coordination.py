@@ -16,6 +16,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import Any
 
+import networkx as nx
 import numpy as np
 
 from models.automata import PositionerAutomaton, positioner_automaton, sweep_samples
@@ -31,8 +32,9 @@ from supervisor.ordering import ORDERS
 from supervisor.problem import SynthesisProblem
 from supervisor.reachability import shortest_accepted_string
 
-__all__ = ["ComponentResult", "CoordinationResult", "ENGINES", "ReplayReport", "Schedule",
-           "coordination_supervisor", "replay"]
+__all__ = ["BlockingGroup", "ComponentResult", "CoordinationResult", "ENGINES",
+           "NEIGHBOURHOOD_CHECK_FROM", "ReplayReport", "Schedule", "coordination_supervisor",
+           "replay"]
 
 
 @dataclass
@@ -50,6 +52,15 @@ class ComponentResult:
     engine: str = "explicit"
     nodes: int = 0                   # BDD nodes of a symbolic supervisor
     unreached: tuple[int, ...] = ()  # empty and symbolic: positioners that never arrive
+
+
+@dataclass(frozen=True)
+class BlockingGroup:
+    """A positioner and its conflicting neighbours whose own supervisor is empty (the
+    neighbourhood check): the plane has no complete coordination either."""
+
+    positioners: tuple[int, ...]
+    unreached: tuple[int, ...] = ()  # those that reach their target in no reachable state
 
 
 @dataclass
@@ -97,6 +108,9 @@ class CoordinationResult:
         Their collision masks, ``{(i, j): (n_i, n_j) bool}`` over the automata's states.
     blocking_pairs : list of (i, j)
         The pairs whose own supervisor is empty (the pair check), when that empties the plane.
+    blocking_groups : list of BlockingGroup
+        The neighbourhoods whose own supervisor is empty (the neighbourhood check, after the
+        pair check found no blocking pair), when that empties the plane.
     """
 
     status: str
@@ -109,6 +123,8 @@ class CoordinationResult:
     conflict_pairs: list = field(default_factory=list, repr=False)
     collision_masks: dict = field(default_factory=dict, repr=False)
     blocking_pairs: list = field(default_factory=list)
+    blocking_groups: list = field(default_factory=list)
+    _clear_groups: set = field(default_factory=set, repr=False, compare=False)
     _schedule: Schedule | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -164,7 +180,8 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                             model: str = "path", max_states: int | None = 10_000_000,
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
                             order: str = "width", pair_check: bool = True,
-                            routes=None, still_poses=None) -> CoordinationResult:
+                            routes=None, still_poses=None,
+                            neighbourhood_check: bool = True) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
     Parameters
@@ -208,6 +225,11 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         supervisor, projected onto the pair, would be a controllable nonblocking behaviour of
         the pair; docs/coordination.md), and the result is "empty" naming the pair, without
         the component's synthesis.
+    neighbourhood_check : bool
+        Then, in conflict components of at least :data:`NEIGHBOURHOOD_CHECK_FROM`
+        positioners, synthesize each positioner with its conflicting neighbours alone (the
+        same argument: an empty neighbourhood empties the plane); the result is "empty"
+        naming them (``blocking_groups``) and who of them never arrives.
     order : {"width", "rcm", "bfs", "index", "shared"}
         The symbolic engine's order of the positioners (:mod:`supervisor.ordering`, each
         obstacle spec right after its positioner): the order whose prefixes leave the
@@ -239,11 +261,13 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                                     dict(resolution_deg=resolution_deg, model=model,
                                          max_states=max_states, engine=engine,
                                          max_nodes=max_nodes, order=order,
-                                         pair_check=pair_check))
+                                         pair_check=pair_check,
+                                         neighbourhood_check=neighbourhood_check))
     return _coordination(focal_plane, assignment, routes, still_poses,
                          dict(resolution_deg=resolution_deg, model=model,
                               max_states=max_states, engine=engine, max_nodes=max_nodes,
-                              order=order, pair_check=pair_check))
+                              order=order, pair_check=pair_check,
+                              neighbourhood_check=neighbourhood_check))
 
 
 def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, options: dict,
@@ -280,6 +304,12 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
         blocking = _blocking_pairs(automata, pair_masks, obstacle_specs)
         reasons += [f"positioners {i} and {j} block each other (their pair has no complete "
                     "coordination)" for i, j in blocking]
+    groups: list[BlockingGroup] = []
+    clear: set[tuple[int, ...]] = set()
+    if not reasons and options["neighbourhood_check"]:
+        groups, clear = _blocking_neighbourhoods(automata, pair_masks, obstacle_specs, engine,
+                                                 order, max_states, max_nodes, previous)
+        reasons += [_group_reason(g) for g in groups]
     components: list[ComponentResult] = []
     states = transitions = 0
     status, reason = "ok", ""
@@ -300,7 +330,8 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
                                    specs=specs_done - geometry_done,
                                    synthesis=done - specs_done),
                               conflict_pairs=sorted(pair_masks), collision_masks=pair_masks,
-                              blocking_pairs=blocking)
+                              blocking_pairs=blocking, blocking_groups=groups,
+                              _clear_groups=clear)
 
 
 def _same_geometry(a: PositionerAutomaton, b: PositionerAutomaton) -> bool:
@@ -422,20 +453,20 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
 
 
 def _blocked_positioners(result: CoordinationResult, members: set[int]) -> set[int]:
-    """The positioners of the blocking pairs; of a component without a complete
-    coordination, those that never arrive (:attr:`ComponentResult.unreached`) and their
+    """The positioners of the blocking pairs; of a blocking neighbourhood or a component
+    without a complete coordination, those that never arrive (``unreached``) and their
     conflicting neighbours, or all its positioners once these have planned routes (or
-    when the engine cannot say who never arrives)."""
+    when nobody in particular is stuck)."""
     wanted = {i for pair in result.blocking_pairs for i in pair}
     near: dict[int, set[int]] = defaultdict(set)
     for i, j in result.conflict_pairs:
         near[i].add(j)
         near[j].add(i)
-    for c in result.components:
-        if c.status != "empty":
-            continue
-        suspects = set(c.unreached).union(*(near[i] for i in c.unreached))
-        wanted |= suspects if not suspects <= members else set(c.positioners)
+    stuck = [(g.positioners, g.unreached) for g in result.blocking_groups]
+    stuck += [(c.positioners, c.unreached) for c in result.components if c.status == "empty"]
+    for group, unreached in stuck:
+        suspects = set(unreached).union(*(near[i] for i in unreached)) & set(group)
+        wanted |= suspects if not suspects <= members else set(group)
     return wanted
 
 
@@ -459,6 +490,54 @@ def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[tuple[int, int
         if sup.n_states == 0:
             blocking.append((i, j))
     return blocking
+
+
+NEIGHBOURHOOD_CHECK_FROM = 12
+"""The neighbourhood check runs in conflict components of at least this many positioners
+(in smaller ones, the component's own synthesis costs about what its neighbourhoods'
+do)."""
+
+
+def _blocking_neighbourhoods(automata, pair_masks, obstacle_specs, engine: str, order: str,
+                             max_states, max_nodes, previous: CoordinationResult | None
+                             ) -> tuple[list[BlockingGroup], set[tuple[int, ...]]]:
+    """Each positioner of a large conflict component with its conflicting neighbours,
+    synthesized alone, the largest first: the blocking ones, and the clear ones. A
+    neighbourhood inside a clear one is clear (the larger one's supervisor, projected, is
+    a supervisor of it), and so is one that ``previous`` found clear with the same
+    automata. The explicit engine skips those past ``max_states``."""
+    graph = nx.Graph(list(pair_masks))
+    large = [part for part in nx.connected_components(graph)
+             if len(part) >= NEIGHBOURHOOD_CHECK_FROM]
+    stars = sorted({tuple(sorted({i, *graph[i]})) for part in large for i in part},
+                   key=lambda star: (-len(star), star))
+    clear = set() if previous is None else {
+        star for star in previous._clear_groups
+        if all(automata.get(k) is previous.automata.get(k) for k in star)}
+    blocking = []
+    for star in stars:
+        members = set(star)
+        if len(star) < 3 or any(members <= set(c) for c in clear):
+            continue
+        if engine == "explicit" and max_states is not None and math.prod(
+                automata[k].automaton.n_states for k in star) > max_states:
+            continue
+        masks = {p: m for p, m in pair_masks.items() if set(p) <= members}
+        sup = _synthesis(list(star), automata, masks, obstacle_specs, engine, order,
+                         max_states, max_nodes)
+        if sup.status == "ok":
+            clear.add(star)
+        elif sup.status == "empty":
+            blocking.append(BlockingGroup(star, tuple(sorted(
+                i for part in sup.parts for i in _component(part, list(star)).unreached))))
+    return blocking, clear
+
+
+def _group_reason(group: BlockingGroup) -> str:
+    stuck = ", ".join(map(str, group.unreached))
+    never = f" ({stuck} never {'arrives' if len(group.unreached) == 1 else 'arrive'})"
+    return (f"positioners {list(group.positioners)} have no complete coordination among "
+            f"themselves{never if group.unreached else ''}")
 
 
 def _undoable(automata: list[PositionerAutomaton], exclusions) -> bool:

@@ -835,14 +835,17 @@ def _live_nodes(bdd) -> int:
 _NODE_BYTES = 40
 """CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
 
+_CLOSE_FROM_GROUPS = 12
 _CLOSE_UP_TO_BITS = 10
 _CLOSURE_GROWTH = 8
 _CLOSURE_FLOOR = 4096
-"""A group's relation is closed transitively when its components hold at most
-``_CLOSE_UP_TO_BITS`` state bits (a positioner has 8 or fewer), and the closure is given
-up past ``_CLOSURE_GROWTH`` times the relation's nodes (at least ``_CLOSURE_FLOOR``): the
-closure of a group over many bits, such as one monolithic plant, relates most pairs of its
-states and costs more than every search it saves (docs/symbolic.md)."""
+"""A group's relation is closed transitively when the problem has at least
+``_CLOSE_FROM_GROUPS`` groups (with fewer, the searches take few rounds and the closures
+cost more than they save), its components hold at most ``_CLOSE_UP_TO_BITS`` state bits
+(a positioner has 8 or fewer), and the closure is given up past ``_CLOSURE_GROWTH`` times
+the relation's nodes (at least ``_CLOSURE_FLOOR``): the closure of a group over many bits,
+such as one monolithic plant, relates most pairs of its states and costs more than every
+search it saves (docs/symbolic.md)."""
 
 
 def _split_pairs(pairs: list[tuple[Any, bool]]) -> tuple[list[Any], list[bool]]:
@@ -967,7 +970,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         the searches step through the relation itself."""
         if relation == bdd.false:
             return relation, True
-        if sum(len(enc.x[k]) for k in g.components) > _CLOSE_UP_TO_BITS:
+        if (len(groups) < _CLOSE_FROM_GROUPS
+                or sum(len(enc.x[k]) for k in g.components) > _CLOSE_UP_TO_BITS):
             return relation, False
         x_to_z = enc.renaming(g.components, "x", "z")
         y_to_z = enc.renaming(g.components, "y", "z")

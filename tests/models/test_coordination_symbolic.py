@@ -1,7 +1,8 @@
 """The symbolic engine of the coordination supervisor against the explicit one."""
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 from assignment.scenarios import fully_assigned
 from models import hex_focal_plane
@@ -112,6 +113,50 @@ def test_the_pair_check_never_changes_the_answer(case):
         full.status, full.states, full.transitions)
     if "block each other" in checked.reason:
         assert full.status == "empty"
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10 ** 6), st.sampled_from(["path", "routes"]))
+def test_the_neighbourhood_check_never_changes_the_answer(seed, model):
+    """A positioner and its neighbours that block alone empty the plane's supervisor (here
+    checked in components of any size, and before the pairs, so that it is what answers)."""
+    from models import coordination
+
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=seed)
+    options = dict(resolution_deg=30, model=model, pair_check=False, engine="auto")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(coordination, "NEIGHBOURHOOD_CHECK_FROM", 3)
+        checked = coordination_supervisor(plane, a, **options)
+    full = coordination_supervisor(plane, a, neighbourhood_check=False, **options)
+    assert (checked.status, checked.states, checked.transitions) == (
+        full.status, full.states, full.transitions)
+    event(f"blocking neighbourhoods: {len(checked.blocking_groups)}")
+    for group in checked.blocking_groups:
+        assert "no complete coordination among themselves" in checked.reason
+        assert len(group.positioners) >= 3 and set(group.unreached) <= set(group.positioners)
+        assert full.status == "empty"
+
+
+def test_a_blocking_neighbourhood_is_named_with_who_never_arrives():
+    """19 positioners, seed 2: every pair has a coordination, but 6 never arrives with its
+    neighbours 5, 15, 16 and 17; the component's own synthesis finds 6 stuck too."""
+    from models import coordination
+
+    plane = hex_focal_plane(19)
+    _, a = fully_assigned(plane, seed=2)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(coordination, "NEIGHBOURHOOD_CHECK_FROM", 3)
+        checked = coordination_supervisor(plane, a, model="routes", engine="auto")
+    assert checked.status == "empty" and checked.components == []
+    assert checked.blocking_pairs == []
+    assert (5, 6, 15, 16, 17) in [g.positioners for g in checked.blocking_groups]
+    assert all(g.unreached == (6,) for g in checked.blocking_groups)
+    assert "6 never arrives" in checked.reason
+    full = coordination_supervisor(plane, a, model="routes", engine="auto",
+                                   neighbourhood_check=False)
+    empty = [c for c in full.components if c.status == "empty"]
+    assert full.status == "empty" and [c.unreached for c in empty] == [(6,)]
 
 
 def test_a_blocking_pair_is_named_without_synthesizing_the_component():

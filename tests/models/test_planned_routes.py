@@ -139,3 +139,13 @@ def test_a_blocking_pair_is_planned_whatever_the_components():
     result = CoordinationResult("empty", "", 0, 0, [], {}, blocking_pairs=[(5, 6)],
                                 conflict_pairs=[(5, 6)])
     assert _blocked_positioners(result, set()) == {5, 6}
+
+
+def test_a_blocking_neighbourhood_plans_who_never_arrives_in_it():
+    from models.coordination import BlockingGroup, CoordinationResult, _blocked_positioners
+    ring = [(0, 1), (1, 2), (2, 3), (3, 4), (0, 4), (4, 5)]
+    group = BlockingGroup((0, 1, 4), unreached=(4,))   # 4's neighbours outside it: not its
+    result = CoordinationResult("empty", "", 0, 0, [], {}, conflict_pairs=ring,
+                                blocking_groups=[group])
+    assert _blocked_positioners(result, set()) == {0, 4}
+    assert _blocked_positioners(result, {0, 4}) == {0, 1, 4}

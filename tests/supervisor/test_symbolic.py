@@ -62,19 +62,24 @@ def test_symbolic_equals_explicit_on_random_automata(case):
 
 
 @settings(max_examples=80, deadline=None)
-@given(plant_and_spec(), st.sampled_from(["never", "given up"]))
-def test_relations_left_unclosed_give_the_same_supervisor(case, how):
-    """The searches step through a group's own relation where its closure is not taken
-    (too many bits) or given up (it grew too big): the same supervisor either way."""
+@given(plant_and_spec(), st.sampled_from(["always", "never", "given up"]),
+       st.integers(1, 3))
+def test_relations_closed_or_left_unclosed_give_the_same_supervisor(case, how, copies):
+    """The searches jump through a group's closed relation where it is taken (here on
+    every problem, however few its groups), and step through its own relation where its
+    closure is not taken (too many bits) or given up (it grew too big): the same supervisor
+    every way."""
     from supervisor import symbolic
 
     plant, spec = case
+    plants = [plant] + [renamed_copy(plant, f"c{k}") for k in range(1, copies)]
     with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(symbolic, "_CLOSE_FROM_GROUPS", 0)
         if how == "never":
             patch.setattr(symbolic, "_CLOSE_UP_TO_BITS", 0)
-        else:
+        elif how == "given up":
             patch.setattr(symbolic, "_CLOSURE_GROWTH", 0)
-        assert_same(symbolic_supcon(plant, spec), supcon(plant, spec))
+        assert_same(symbolic_supcon(plants, spec), supcon(plants, spec))
 
 
 def test_one_monolithic_plant_and_spec_equal_their_components():
@@ -215,16 +220,22 @@ def _closed_under_uncontrollable(forbidden, first, second) -> np.ndarray:
 
 
 @settings(max_examples=80, deadline=None)
-@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1))
-def test_a_reversible_plant_gets_the_supervisor_of_the_full_fixpoint(case, seed):
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1), st.booleans())
+def test_a_reversible_plant_gets_the_supervisor_of_the_full_fixpoint(case, seed, close):
+    from supervisor import symbolic
+
     plant = _undoable(case[0])
     other = renamed_copy(plant)
     forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.3
     forbidden = _closed_under_uncontrollable(forbidden, plant, other)
     full = supcon([plant, other], [], exclusions=[(0, 1, forbidden)])
-    fast = symbolic_supcon([plant, other], [], exclusions=[(0, 1, forbidden)],
-                           reversible=True)
-    assert_same(fast, full)
+    for reversible in (True, False):
+        with pytest.MonkeyPatch.context() as patch:
+            if close:          # (closures are taken from _CLOSE_FROM_GROUPS groups)
+                patch.setattr(symbolic, "_CLOSE_FROM_GROUPS", 0)
+            fast = symbolic_supcon([plant, other], [], exclusions=[(0, 1, forbidden)],
+                                   reversible=reversible)
+        assert_same(fast, full)
 
 
 def test_reversible_takes_no_spec():
