@@ -372,7 +372,7 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
         if blocked.any():
             obstacle_specs[i] = obstacle_spec(focal_plane, i, a, static, still_poses)
     for i, j in focal_plane.neighbours.tolist():
-        if not (is_assigned[i] and is_assigned[j]):
+        if not (i in automata and j in automata):     # (the assigned ones, or some)
             continue
         if previous is not None and all(automata[k] is previous.automata.get(k)
                                         for k in (i, j)):
@@ -428,10 +428,11 @@ def _component(part: Part, assigned: list[int]) -> ComponentResult:
 def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
                          options: dict) -> CoordinationResult:
     """``routes="planned"``: the default routes first; where pairs block on them (or a
-    component has no complete coordination), the planner's path as a route more for their
-    positioners, and the synthesis again — again while it finds such positioners without a
-    planned route (a pass stopped by a blocking pair never synthesized the components, whose
-    own blocking sets show only in the next)."""
+    neighbourhood or a component has no complete coordination), the planner's path as a
+    route more for their positioners (:func:`_fewest_planned`, :func:`_blocked_positioners`),
+    and the synthesis again — again while it finds such positioners without a planned route
+    (a pass stopped by a blocking pair never synthesized the components, whose own blocking
+    sets show only in the next)."""
     if routes != "planned":
         raise ValueError(f"routes must be a dict, a function or 'planned', got {routes!r}")
     if options["model"] != "routes":
@@ -441,15 +442,47 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
         raise ValueError("routes='planned' plans with the free positioners at home: "
                          "still_poses cannot be given")
     result = _coordination(focal_plane, assignment, None, None, options)
-    members: set[int] = set()
-    runs: dict = {}                 # the planner's runs, by seed: each made once
-    while not (wanted := _blocked_positioners(result, members)) <= members:
-        members |= wanted
-        planned = planned_routes(focal_plane, assignment, positioners=sorted(members),
+    given: set[int] = set()          # the positioners with a planned route
+    runs: dict = {}                  # the planner's runs, by seed: each made once
+    while new := _blocked_positioners(result, given) - given:
+        planned = planned_routes(focal_plane, assignment, positioners=sorted(given | new),
                                  runs=runs)
-        result = _coordination(focal_plane, assignment, with_planned_routes(planned, members),
+        given |= _fewest_planned(focal_plane, assignment, result, planned, new, given,
+                                 options)
+        result = _coordination(focal_plane, assignment, with_planned_routes(planned, given),
                                None, options, previous=result)
     return result
+
+
+def _fewest_planned(focal_plane, assignment, result: CoordinationResult, planned: dict,
+                    new: set[int], given: set[int], options: dict) -> set[int]:
+    """Of the ``new`` positioners wanted, those to give their planned route: of a blocking
+    pair of two new ones, one alone where its route alone frees the pair (each route more
+    grows the component's state space), else both; every other one. Each pair is freed by
+    its own choice, and routes added elsewhere never take that away."""
+    paired = {i for pair in result.blocking_pairs for i in pair if set(pair) <= new}
+    chosen = new - paired
+    for pair in result.blocking_pairs:
+        if not set(pair) <= new:
+            continue
+        alone = [i for i in pair if i in planned and not _pair_blocks(
+            focal_plane, assignment, pair, with_planned_routes(planned, given | {i}), options)]
+        chosen |= set(alone[:1]) or set(pair)
+    return chosen
+
+
+def _pair_blocks(focal_plane, assignment, pair: tuple[int, int], routes, options: dict
+                 ) -> bool:
+    """Whether the pair, with these routes, has no complete coordination alone (the pair
+    check of one pair)."""
+    automata = {k: positioner_automaton(focal_plane, k, assignment.poses[k],
+                                        options["resolution_deg"], options["model"],
+                                        routes=_routes_of(routes, k, focal_plane,
+                                                          assignment.poses[k]))
+                for k in pair}
+    reasons, specs, masks = _specifications(focal_plane, automata,
+                                            assignment.target_of >= 0, None)
+    return bool(reasons) or bool(_blocking_pairs(automata, masks, specs))
 
 
 def _blocked_positioners(result: CoordinationResult, members: set[int]) -> set[int]:

@@ -24,11 +24,18 @@ def test_a_pair_blocked_on_every_default_route_is_coordinated_by_the_planned_rou
                                       engine="auto", routes="planned")
     assert planned.status == "ok" and planned.blocking_pairs == []
     assert planned.states > 0
-    # the two positioners of the pair have a route more than the others' three at most
+    # one positioner of the pair has a route more (5: its planned route alone frees the
+    # pair, 4's does not); the others have their three at most
     events = {i: {e for e in au.automaton.events if e.startswith("fwd_")}
               for i, au in planned.automata.items()}
-    assert all(len(events[i]) == 4 for i in (4, 5))
-    assert all(len(events[i]) <= 3 for i in events if i not in (4, 5))
+    assert [i for i in events if len(events[i]) == 4] == [5]
+    assert all(len(events[i]) <= 3 for i in events if i != 5)
+    paths = planned_routes(plane, a, positioners=[4, 5])
+    for given, status in (([4], "empty"), ([4, 5], "ok")):
+        other = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
+                                        engine="auto", routes=with_planned_routes(paths, given))
+        assert other.status == status
+    assert other.states > planned.states           # a route more, more states
     plan = planned.plan()
     report = replay_plan(plane, plan, a.poses)
     assert report.collisions == [] and report.at_target
@@ -80,7 +87,7 @@ def test_the_planned_pass_reuses_only_what_did_not_change():
     _, a = fully_assigned(plane, seed=17)
     planned = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
                                       engine="auto", routes="planned")
-    routes = with_planned_routes(planned_routes(plane, a, positioners=[4, 5]), [4, 5])
+    routes = with_planned_routes(planned_routes(plane, a, positioners=[4, 5]), [5])
     fresh = coordination_supervisor(plane, a, resolution_deg=30, model="routes",
                                     engine="auto", routes=routes)
     assert (planned.status, planned.states, planned.transitions) == \
@@ -88,15 +95,16 @@ def test_the_planned_pass_reuses_only_what_did_not_change():
     assert sorted(planned.collision_masks) == sorted(fresh.collision_masks)
     for pair, mask in fresh.collision_masks.items():
         assert np.array_equal(planned.collision_masks[pair], mask)
-    # the second pass measures again only the pairs with a positioner given a planned route
+    # the second pass measures again only the pairs with the positioner given a planned
+    # route (after the trials of the blocking pair with 4's, then 5's planned route alone)
     from models import coordination
     pairs = [tuple(p) for p in plane.neighbours.tolist()]
     with mock.patch.object(coordination, "collision_mask",
                            wraps=coordination.collision_mask) as measured:
         coordination_supervisor(plane, a, resolution_deg=30, model="routes", engine="auto",
                                 routes="planned")
-    touched = [p for p in pairs if set(p) & {4, 5}]
-    assert measured.call_count == len(pairs) + len(touched)
+    touched = [p for p in pairs if 5 in p]
+    assert measured.call_count == len(pairs) + 2 + len(touched)
 
 
 def test_runs_kept_across_calls_are_made_once():
