@@ -6,10 +6,12 @@ one joint line; ``routes``: the line, alpha first, beta first; ``routes+planned`
 and the reverse planner's path for the positioners of a pair that blocks on them) the
 coordination supervisor is
 synthesized (``engine="auto"``, pair check on) in a child process with a wall-time budget.
-A row has the status, the exact states, the seconds, the blocking pair when empty, and for a
-supervisor its concurrent plan (``result.plan()``, synthesized again in a second child with
-the same budget): duration, the longest solo move (the lower bound), their ratio, the
-sequential duration and the collisions of its continuous replay.
+A row has the status, the exact states, the seconds (the whole call: every pass of the
+planned routes, the planner, the masks, the checks, the count; ``component s``: the last
+pass's component syntheses alone), the blocking pair when empty, and for a supervisor its
+concurrent plan (``result.plan()``, in the same child within the same budget): duration,
+the longest solo move (the lower bound), their ratio, the sequential duration and the
+collisions of its continuous replay.
 Beside them, the reverse hybrid planner on the same plane: how many it brings to their
 targets and its plan length.
 
@@ -35,7 +37,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
-from benchmarks.child import in_child  # noqa: E402
+from benchmarks.child import stages_in_child  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
 from models.coordination import coordination_supervisor  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
@@ -46,7 +48,8 @@ MODELS = ("path", "routes", "routes+planned")
 path as a route more for the positioners of pairs that block on the default routes)."""
 
 
-def _case(n: int, seed: int, model: str, resolution: float, plan: bool) -> dict:
+def _case(n: int, seed: int, model: str, resolution: float):
+    """The synthesis row, then (for a supervisor) its plan's and replay's row."""
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
     started = time.perf_counter()
@@ -54,34 +57,34 @@ def _case(n: int, seed: int, model: str, resolution: float, plan: bool) -> dict:
     result = coordination_supervisor(plane, a, resolution_deg=resolution,
                                      model="routes" if planned else model, engine="auto",
                                      routes="planned" if planned else None)
-    row = dict(status=result.status, states=result.states,
-               seconds=time.perf_counter() - started, reason=result.reason)
-    if plan and result.status == "ok":
+    yield dict(status=result.status, states=result.states,
+               seconds=time.perf_counter() - started, reason=result.reason,
+               last_pass_s=sum(result.seconds.values()),
+               components_s=sum(c.seconds for c in result.components))
+    if result.status == "ok":
         timed = result.plan()
         replay = replay_plan(plane, timed, a.poses)
-        row.update(duration=timed.duration_s, bound=timed.lower_bound_s, ratio=timed.ratio,
+        yield dict(duration=timed.duration_s, bound=timed.lower_bound_s, ratio=timed.ratio,
                    sequential=timed.sequential_s, collisions=len(replay.collisions),
                    at_target=replay.at_target)
-    return row
 
 
 def run_case(n, seed, model, resolution, budget) -> dict:
-    """The synthesis in a child with the budget; for a supervisor, then its plan and replay
-    in another child with the same budget (a plan that overruns leaves the synthesis row)."""
+    """The synthesis, then for a supervisor its plan and replay, in one child within the
+    budget (a plan that overruns leaves the synthesis row)."""
     started = time.perf_counter()
-    row = in_child(_case, n, seed, model, resolution, False, budget_s=budget)
+    rows = stages_in_child(_case, n, seed, model, resolution, budget_s=budget)
     seconds = time.perf_counter() - started
-    if row is None and seconds >= budget:
+    if not rows and seconds >= budget:
         return dict(status="timeout", states=0, seconds=seconds,
                     reason=f"over the {budget:g} s budget")
-    if row is None:
+    if not rows:
         return dict(status="failed", states=0, seconds=seconds, reason="no result")
-    if row["status"] == "ok":
-        planned = in_child(_case, n, seed, model, resolution, True, budget_s=budget)
-        if planned is None:
-            row["reason"] = f"synthesis and plan over the {budget:g} s budget"
-        else:
-            row.update({k: v for k, v in planned.items() if k not in ("seconds",)})
+    row = rows[0]
+    if row["status"] == "ok" and len(rows) == 1:
+        row["reason"] = f"synthesis and plan over the {budget:g} s budget"
+    for more in rows[1:]:
+        row.update(more)
     return row
 
 
@@ -122,7 +125,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--resolution", type=float, default=15.0)
     parser.add_argument("--budget", type=float, default=120.0,
-                        help="wall seconds per synthesis (default 120)")
+                        help="wall seconds per case: the synthesis, then its plan (default 120)")
     parser.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS),
                         help="the positioner models to run (default: all three)")
     parser.add_argument("--markdown", type=Path)
@@ -135,10 +138,10 @@ def main(argv=None) -> int:
                              "(the new row is appended and replaces the old)")
     args = parser.parse_args(argv)
     header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-              f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per synthesis")
-    lines = [header, "", "| n | seed | model | status | states | seconds | plan s | bound s | "
-             "ratio | sequential s | replay collisions | reason |",
-             "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+              f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per case")
+    lines = [header, "", "| n | seed | model | status | states | seconds | component s | "
+             "plan s | bound s | ratio | sequential s | replay collisions | reason |",
+             "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     print("\n".join(lines), flush=True)
     done = _finished(args.jsonl)
     rows, hybrid = [], []
@@ -154,8 +157,9 @@ def main(argv=None) -> int:
                         n=n, seed=seed, model=model,
                         **run_case(n, seed, model, args.resolution, args.budget)))
                 rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
-                cells = [f"{r[k]:.2f}" if k in r else "—" for k in
-                         ("duration", "bound", "ratio", "sequential")]
+                cells = [f"{r['components_s']:.1f}" if "components_s" in r else "—"]
+                cells += [f"{r[k]:.2f}" if k in r else "—" for k in
+                          ("duration", "bound", "ratio", "sequential")]
                 lines.append(f"| {n} | {seed} | {model} | {r['status']} | "
                              f"{float(r['states']):.3g} | {r['seconds']:.1f} | "
                              + " | ".join(cells) + f" | {r.get('collisions', '—')} | "

@@ -199,10 +199,11 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         function ``(i, home_pose, target_pose) -> [waypoint sequences]``; positioners
         missing from a dict get :func:`~models.automata.default_routes`. ``"planned"``: the
         default routes, and where a pair blocks on them, the reverse hybrid planner's path
-        as one route more for each positioner of every blocking pair (or of a component
-        without a complete coordination; :mod:`models.planned_routes`, the planner runs
-        only then, free positioners at home), synthesized again, and again while new such
-        positioners show.
+        as one route more for one positioner of the pair where that alone frees it, else
+        for both (and for who never arrives in a neighbourhood or a component without a
+        complete coordination, with their conflicting neighbours;
+        :mod:`models.planned_routes`, the planner runs only then, free positioners at
+        home), synthesized again, and again while new such positioners show.
     still_poses : array_like, optional
         One pose per positioner of the plane: where the unassigned ones stand still (default
         home). A plan for a few positioners while the others wait at their targets.
