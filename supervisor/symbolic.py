@@ -19,10 +19,7 @@ this module, not by CUDD's floating-point count).
 from __future__ import annotations
 
 import heapq
-import io
 import math
-import os
-import tempfile
 import time
 import warnings
 from collections import defaultdict
@@ -33,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from supervisor.automaton import Automaton
+from supervisor.bdd_table import NodeTable, count_assignments
 from supervisor.budget import format_size, memory_budget
 from supervisor.composition import union_alphabet
 from supervisor.errors import StateLimitError
@@ -209,64 +207,6 @@ class _Problem:
         self.current = [n for k in range(len(components)) for n in enc.x[k]]
 
 
-def count_assignments(bdd, u, names: Sequence[str]) -> int:
-    """The exact number of assignments to ``names`` that satisfy ``u`` (whose support must lie
-    within ``names``), as a Python integer.
-
-    CUDD writes the BDD's nodes out (its DDDMP text format: each node's variable and its two
-    children, a negative child complemented), and the counts are computed level by level
-    from the bottom on arrays of Python integers."""
-    levels = sorted(bdd.level_of_var(n) for n in names)
-    total = len(levels)
-    if u == bdd.true:
-        return 1 << total
-    if u == bdd.false:
-        return 0
-    support, variable, high, low, root = _node_table(bdd, u)
-    position = {level: x for x, level in enumerate(levels)}
-    at_support = np.array([position[bdd.level_of_var(v)] for v in support], dtype=np.int64)
-    where = np.concatenate([[total], at_support[variable[1:]]])   # node 1 is the constant
-    count = np.empty(where.size + 1, dtype=object)
-    count[1] = 1
-    full = np.array([1 << (total - q) for q in range(total + 1)], dtype=object)
-
-    def value(child, above):   # what a child edge contributes to nodes at ``above``
-        node = np.abs(child)
-        at = where[node - 1]
-        got = np.where(child < 0, full[at] - count[node], count[node])
-        return got << (at - above - 1)
-
-    by_position = np.argsort(-where[1:], kind="stable") + 2     # node ids, deepest first
-    bounds = np.flatnonzero(np.diff(where[by_position - 1])) + 1
-    for ids in np.split(by_position, bounds):
-        above = where[ids[0] - 1]
-        count[ids] = value(high[ids - 1], above) + value(low[ids - 1], above)
-    node = abs(root)
-    at = int(where[node - 1])
-    return int(full[at] - count[node] if root < 0 else count[node]) << at
-
-
-def _node_table(bdd, u):
-    """The nodes of ``u`` as written by CUDD: its support's variable names, then per node
-    (ids from 1, children first) its variable's position in the support and its then and
-    else children (negative: complemented), and the root. (The numbers are parsed by
-    ``numpy.loadtxt``: converting the words one by one took half of a count.)"""
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "u.dddmp")
-        bdd.dump(path, [u], filetype="dddmp")     # (dd writes one root per DDDMP file)
-        with open(path) as stream:
-            text = stream.read()
-    header, _, body = text.partition("\n.nodes\n")
-    fields = dict(line.split(maxsplit=1) for line in header.splitlines() if " " in line)
-    root = int(fields[".rootids"].split()[0])
-    support = fields[".suppvarnames"].split()
-    table = np.loadtxt(io.StringIO(body.rsplit(".end", 1)[0]), dtype=np.int64,
-                       usecols=(0, 2, 3, 4), ndmin=2)
-    if not np.array_equal(table[:, 0], np.arange(1, table.shape[0] + 1)):
-        raise RuntimeError("unexpected node numbering in CUDD's DDDMP output")
-    return support, table[:, 1], table[:, 2], table[:, 3], root
-
-
 _SEARCH_EXPANSIONS = 5_000
 """States the A* search of :meth:`SymbolicSupervisor.shortest_accepted_string` expands
 before it hands over to the breadth-first layers of BDDs (about a millisecond each on a
@@ -343,8 +283,7 @@ class SymbolicSupervisor:
             raise ValueError(f"a state has {len(self.components)} components, got {len(state)}")
         if any(not 0 <= s < a.n_states for s, a in zip(state, self.components)):
             return False
-        bdd = self._problem.bdd
-        return bdd.let(self._problem.enc.assignment(state), self._set) == bdd.true
+        return bool(self._members([state])[0])
 
     def states(self, max_states: int | None = None) -> list[tuple[int, ...]]:
         """Every state as a tuple of component states, sorted; :class:`StateLimitError`
@@ -440,10 +379,10 @@ class SymbolicSupervisor:
         share = max((len(ks) for ks in p.owners.values()), default=1)
         member: dict[tuple, bool] = {}
 
-        def inside(state: tuple) -> bool:
-            if state not in member:
-                member[state] = self._member(state)
-            return member[state]
+        def inside(states: list[tuple]) -> None:     # (tested in one batch)
+            new = list({s: None for s in states if s not in member})
+            if new:
+                member.update(zip(new, self._members(new).tolist()))
 
         def bound(state: tuple) -> float:
             return math.ceil(sum(d[x] for d, x in zip(distance, state)) / share)
@@ -471,8 +410,11 @@ class SymbolicSupervisor:
             expansions += 1
             if max_expansions is not None and expansions > max_expansions:
                 return None
-            for event, nxt in self._steps(state):
-                if depth + 1 < best.get(nxt, math.inf) and inside(nxt):
+            steps = [(event, nxt) for event, nxt in self._steps(state)
+                     if depth + 1 < best.get(nxt, math.inf)]
+            inside([nxt for _, nxt in steps])
+            for event, nxt in steps:
+                if depth + 1 < best.get(nxt, math.inf) and member[nxt]:
                     h = bound(nxt)
                     if h == math.inf:
                         continue
@@ -616,9 +558,31 @@ class SymbolicSupervisor:
 
     def _member(self, state: tuple, within=None) -> bool:
         """Whether ``state`` is in the supervisor (or in the BDD ``within``)."""
+        if within is None:
+            return bool(self._members([state])[0])
         bdd = self._problem.bdd
-        u = self._set if within is None else within
-        return bdd.let(self._problem.enc.assignment(state), u) == bdd.true
+        return bdd.let(self._problem.enc.assignment(state), within) == bdd.true
+
+    @cached_property
+    def _membership(self) -> tuple[NodeTable, np.ndarray, np.ndarray]:
+        """The supervisor's nodes as arrays, and per variable of its support the component
+        whose bit it is and that bit's shift in the component's state code."""
+        enc = self._problem.enc
+        table = NodeTable(self._problem.bdd, self._set)
+        bit_of = {name: (k, enc.bits[k] - 1 - b)
+                  for k, names in enumerate(enc.x) for b, name in enumerate(names)}
+        component = np.array([bit_of[v][0] for v in table.support], dtype=np.int64)
+        shift = np.array([bit_of[v][1] for v in table.support], dtype=np.int64)
+        return table, component, shift
+
+    def _members(self, states: Sequence[tuple]) -> np.ndarray:
+        """Whether each of the component-state tuples ``states`` (in range) is in the
+        supervisor: their bits through :meth:`NodeTable.holds`, all at once."""
+        table, component, shift = self._membership
+        enc = self._problem.enc
+        tuples = np.asarray(states, dtype=np.int64).reshape(len(states), len(self.components))
+        codes = np.column_stack([enc.code[k][tuples[:, k]] for k in range(tuples.shape[1])])
+        return table.holds((codes[:, component] >> shift) & 1)
 
     def _layered_string(self) -> list[str]:
         p = self._problem

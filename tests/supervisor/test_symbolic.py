@@ -12,7 +12,6 @@ pytest.importorskip("dd.cudd")
 
 from supervisor.symbolic import (  # noqa: E402
     NodeLimitError,
-    count_assignments,
     shared_event_order,
     symbolic_reachable,
     symbolic_supcon,
@@ -255,6 +254,22 @@ def test_membership_and_states():
     assert (5, 0, 0) not in sup
 
 
+@given(plant_and_spec(), st.integers(0, 2 ** 32 - 1))
+def test_membership_of_every_product_state_equals_the_explicit_supervisor(case, seed):
+    """``state in sup`` (the supervisor's node arrays walked for each state) against the
+    explicit supervisor's states, over every tuple of the product with an exclusion."""
+    plant, spec = case
+    other = renamed_copy(plant)
+    forbidden = np.random.default_rng(seed).random((plant.n_states, other.n_states)) < 0.25
+    sup = symbolic_supcon([plant, other], [spec], exclusions=[(0, 1, forbidden)])
+    explicit = supcon([plant, other], [spec], exclusions=[(0, 1, forbidden)])
+    tuples = ({tuple(t) for t in explicit.state_tuples().tolist()} if explicit.n_states
+              else set())
+    every = [(a, b, c) for a in range(plant.n_states) for b in range(other.n_states)
+             for c in range(spec.n_states)]
+    assert [state in sup for state in every] == [state in tuples for state in every]
+
+
 def test_empty_supervisor():
     # the uncontrollable event leads to a blocking state: nothing survives
     plant = Automaton.from_transitions([(0, "u", 1)], 0, [0], controllable=[])
@@ -277,6 +292,8 @@ def test_exact_counts_past_floating_point():
 
 def test_count_assignments_agrees_with_cudd_on_small_functions():
     import dd.cudd
+
+    from supervisor.bdd_table import count_assignments
     bdd = dd.cudd.BDD()
     names = [f"v{i}" for i in range(8)]
     bdd.declare(*names)
