@@ -44,7 +44,7 @@ class ComponentResult:
     positioners: tuple[int, ...]
     plant_states: int
     states: int
-    transitions: int
+    _transitions: Any = field(repr=False)  # an int, or the core's part that counts them
     seconds: float
     status: str                      # "ok", "empty" or "over_limit"
     reason: str = ""
@@ -52,6 +52,15 @@ class ComponentResult:
     engine: str = "explicit"
     nodes: int = 0                   # BDD nodes of a symbolic supervisor
     unreached: tuple[int, ...] = ()  # empty and symbolic: positioners that never arrive
+
+    @property
+    def transitions(self) -> int:
+        """The supervisor's transitions (a symbolic one counts them on first use)."""
+        return _counted(self._transitions)
+
+
+def _counted(transitions) -> int:
+    return transitions if isinstance(transitions, int) else int(transitions.n_transitions)
 
 
 @dataclass(frozen=True)
@@ -116,7 +125,7 @@ class CoordinationResult:
     status: str
     reason: str
     states: int
-    transitions: int
+    _transitions: Any = field(repr=False)  # an int, or the core's result that counts them
     components: list[ComponentResult]
     automata: dict[int, PositionerAutomaton] = field(repr=False)
     seconds: dict = field(default_factory=dict)
@@ -126,6 +135,11 @@ class CoordinationResult:
     blocking_groups: list = field(default_factory=list)
     _clear_groups: set = field(default_factory=set, repr=False, compare=False)
     _schedule: Schedule | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def transitions(self) -> int:
+        """The supervisor's transitions (a symbolic one counts them on first use)."""
+        return _counted(self._transitions)
 
     @property
     def largest_component(self) -> int:
@@ -312,7 +326,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
                                                  order, max_states, max_nodes, previous)
         reasons += [_group_reason(g) for g in groups]
     components: list[ComponentResult] = []
-    states = transitions = 0
+    states, transitions = 0, 0   # (transitions: an int, or the core's result, counted later)
     status, reason = "ok", ""
     if reasons:
         status, reason = "empty", "; ".join(reasons)
@@ -324,7 +338,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
         components = [_component(part, assigned) for part in sup.parts]
         status, reason = sup.status, next((_failure(c) for c in components
                                            if c.status != "ok"), "")
-        states, transitions = sup.n_states, sup.n_transitions
+        states, transitions = sup.n_states, sup
     done = time.perf_counter()
     return CoordinationResult(status, reason, states, transitions, components, automata,
                               dict(geometry=geometry_done - started,
@@ -421,7 +435,7 @@ def _component(part: Part, assigned: list[int]) -> ComponentResult:
     """A part of the core's result, in positioners."""
     positioners = tuple(assigned[k] for k in part.plants)
     reason = {"ok": "", "empty": "no complete coordination"}.get(part.status, str(part.error))
-    return ComponentResult(positioners, part.plant_states, part.n_states, part.n_transitions,
+    return ComponentResult(positioners, part.plant_states, part.n_states, part,
                            part.seconds, part.status, reason, part.supervisor, part.engine,
                            part.n_nodes, tuple(assigned[k] for k in part.unreached))
 

@@ -220,7 +220,7 @@ class SymbolicSupervisor:
     Attributes
     ----------
     n_states, n_transitions : int
-        Exact sizes (Python integers).
+        Exact sizes (Python integers; the transitions are counted on first use).
     n_nodes : int
         Nodes of the supervisor's BDD.
     components : list of Automaton
@@ -248,11 +248,25 @@ class SymbolicSupervisor:
         bdd = problem.bdd
         self.n_states = count_assignments(bdd, set_, problem.current)
         self.n_nodes = 0 if set_ == bdd.false else set_.dag_size
-        self.n_transitions = self._count_transitions()
 
     def __repr__(self) -> str:
         return (f"SymbolicSupervisor(n_states={self.n_states}, "
                 f"n_transitions={self.n_transitions}, n_nodes={self.n_nodes})")
+
+    @cached_property
+    def n_transitions(self) -> int:
+        """The exact number of transitions, counted on first use (at 37 positioners, 16 %
+        of a synthesis went to counting them); running out of memory there is a
+        :class:`NodeLimitError`, as in the synthesis."""
+        try:
+            return self._count_transitions()
+        except (MemoryError, ValueError) as error:
+            if isinstance(error, ValueError) and "NULL" not in str(error):
+                raise
+            memory = memory_budget()
+            raise NodeLimitError(_live_nodes(self._problem.bdd), memory // _NODE_BYTES,
+                                 "counting the transitions",
+                                 reason=f"memory budget {format_size(memory)}") from None
 
     def _count_transitions(self) -> int:
         """Transitions inside the set, group by group. Where the group's events belong to one

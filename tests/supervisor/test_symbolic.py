@@ -355,3 +355,18 @@ def test_the_default_order_follows_exclusions_and_keeps_strangers_apart():
     assert shared_event_order(free) == [0, 1, 2, 3]
     order = shared_event_order(free, [(0, 3, None)])
     assert abs(order.index(0) - order.index(3)) == 1
+
+
+def test_transitions_are_counted_on_first_use_and_out_of_memory_is_a_node_limit(monkeypatch):
+    m1, m2, buffer = small_factory()
+    sup = symbolic_supcon([m1, m2], buffer)
+    assert "n_transitions" not in vars(sup)            # not counted by the synthesis
+    assert sup.n_transitions == supcon([m1, m2], buffer).n_transitions
+    again = symbolic_supcon([m1, m2], buffer)
+
+    def exhausted():
+        raise MemoryError
+
+    monkeypatch.setattr(again, "_count_transitions", exhausted)
+    with pytest.raises(NodeLimitError, match="while counting the transitions"):
+        again.n_transitions
