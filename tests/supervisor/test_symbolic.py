@@ -369,4 +369,4 @@ def test_transitions_are_counted_on_first_use_and_out_of_memory_is_a_node_limit(
 
     monkeypatch.setattr(again, "_count_transitions", exhausted)
     with pytest.raises(NodeLimitError, match="while counting the transitions"):
-        again.n_transitions
+        _ = again.n_transitions
