@@ -7,8 +7,9 @@ and the reverse planner's path for the positioners of a pair that blocks on them
 coordination supervisor is
 synthesized (``engine="auto"``, pair check on) in a child process with a wall-time budget.
 A row has the status, the exact states, the seconds (the whole call: every pass of the
-planned routes, the planner, the masks, the checks, the count; ``component s``: the last
-pass's component syntheses alone), the blocking pair when empty, and for a supervisor its
+planned routes, the planner, the masks, the checks, the count; ``last_pass_s`` in the
+jsonl: the last pass; ``component s``: the last pass's component syntheses alone), the
+blocking pair when empty, and for a supervisor its
 concurrent plan (``result.plan()``, in the same child within the same budget): duration,
 the longest solo move (the lower bound), their ratio, the sequential duration and the
 collisions of its continuous replay.

@@ -10,23 +10,15 @@ _POLL_S = 1.0
 """How often the parent looks whether a child that sent nothing yet is still alive."""
 
 
-def _call(function, args, queue) -> None:
-    queue.put(function(*args))
-
-
 def in_child(function, *args, budget_s: float | None = None):
     """``function(*args)`` in a spawned process (a module-level function, its result
     picklable); None when it runs past ``budget_s`` seconds (the child is killed) or dies."""
-    context = multiprocessing.get_context("spawn")
-    queue = context.Queue()
-    child = context.Process(target=_call, args=(function, args, queue))
-    child.start()
-    child.join(budget_s)
-    if child.is_alive():
-        child.kill()
-        child.join()
-        return None
-    return queue.get() if not queue.empty() else None
+    items = stages_in_child(_once, function, *args, budget_s=budget_s)
+    return items[0] if items else None
+
+
+def _once(function, *args):
+    yield function(*args)
 
 
 def _stages(function, args, queue) -> None:

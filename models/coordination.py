@@ -290,7 +290,6 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
     """:func:`coordination_supervisor` with explicit routes. ``previous``: a result on the
     same plane and assignment whose automata (and the masks of pairs of them) are reused
     where a positioner's automaton comes out the same."""
-    resolution_deg, model = options["resolution_deg"], options["model"]
     engine = available_engine(options["engine"], stacklevel=4)
     order, max_states, max_nodes = options["order"], options["max_states"], options["max_nodes"]
     if order not in ORDERS:
@@ -299,8 +298,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
     assigned = np.flatnonzero(assignment.target_of >= 0).tolist()
 
     def build(i: int) -> PositionerAutomaton:
-        a = positioner_automaton(focal_plane, i, assignment.poses[i], resolution_deg, model,
-                                 routes=_routes_of(routes, i, focal_plane, assignment.poses[i]))
+        a = _positioner(focal_plane, assignment, i, routes, options)
         old = None if previous is None else previous.automata.get(i)
         if old is not None and _same_geometry(a, old):
             return old
@@ -347,6 +345,15 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
                               conflict_pairs=sorted(pair_masks), collision_masks=pair_masks,
                               blocking_pairs=blocking, blocking_groups=groups,
                               _clear_groups=clear)
+
+
+def _positioner(focal_plane: FocalPlane, assignment, i: int, routes, options: dict
+                ) -> PositionerAutomaton:
+    """Positioner ``i``'s automaton to its target, on its routes of ``routes``."""
+    target = assignment.poses[i]
+    return positioner_automaton(focal_plane, i, target, options["resolution_deg"],
+                                options["model"],
+                                routes=_routes_of(routes, i, focal_plane, target))
 
 
 def _same_geometry(a: PositionerAutomaton, b: PositionerAutomaton) -> bool:
@@ -490,11 +497,7 @@ def _pair_blocks(focal_plane, assignment, pair: tuple[int, int], routes, options
                  ) -> bool:
     """Whether the pair, with these routes, has no complete coordination alone (the pair
     check of one pair)."""
-    automata = {k: positioner_automaton(focal_plane, k, assignment.poses[k],
-                                        options["resolution_deg"], options["model"],
-                                        routes=_routes_of(routes, k, focal_plane,
-                                                          assignment.poses[k]))
-                for k in pair}
+    automata = {k: _positioner(focal_plane, assignment, k, routes, options) for k in pair}
     reasons, specs, masks = _specifications(focal_plane, automata,
                                             assignment.target_of >= 0, None)
     return bool(reasons) or bool(_blocking_pairs(automata, masks, specs))

@@ -23,7 +23,8 @@ import math
 import time
 import warnings
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from functools import cached_property
 from typing import Any
 
@@ -258,15 +259,10 @@ class SymbolicSupervisor:
         """The exact number of transitions, counted on first use (at 37 positioners, 16 %
         of a synthesis went to counting them); running out of memory there is a
         :class:`NodeLimitError`, as in the synthesis."""
-        try:
+        bdd = self._problem.bdd
+        with _out_of_memory_as_node_limit(memory_budget(), lambda: _live_nodes(bdd),
+                                          lambda: "counting the transitions"):
             return self._count_transitions()
-        except (MemoryError, ValueError) as error:
-            if isinstance(error, ValueError) and "NULL" not in str(error):
-                raise
-            memory = memory_budget()
-            raise NodeLimitError(_live_nodes(self._problem.bdd), memory // _NODE_BYTES,
-                                 "counting the transitions",
-                                 reason=f"memory budget {format_size(memory)}") from None
 
     def _count_transitions(self) -> int:
         """Transitions inside the set, group by group. Where the group's events belong to one
@@ -784,12 +780,23 @@ def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal):
     supervisor when it holds a marked state)."""
     memory = memory_budget()
     progress: dict = {"where": "encoding the components", "nodes": 0}
-    try:
+    with _out_of_memory_as_node_limit(memory, lambda: _nodes(progress),
+                                      lambda: progress["where"]):
         return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal)
+
+
+@contextmanager
+def _out_of_memory_as_node_limit(memory: int, nodes: Callable[[], int],
+                                 where: Callable[[], str]):
+    """Running out of ``memory`` inside (CUDD's cap, which dd reports as a NULL result, or
+    Python's MemoryError) as a :class:`NodeLimitError` saying where, with ``nodes()`` the
+    nodes then."""
+    try:
+        yield
     except (MemoryError, ValueError) as error:
         if isinstance(error, ValueError) and "NULL" not in str(error):
             raise
-        raise NodeLimitError(_nodes(progress), memory // _NODE_BYTES, progress["where"],
+        raise NodeLimitError(nodes(), memory // _NODE_BYTES, where(),
                              reason=f"memory budget {format_size(memory)}") from None
 
 
