@@ -484,7 +484,9 @@ def clearance_gradient(spec: PositionerSpec, center_a, pose_a, center_b, pose_b)
     gradient is that of the closest arm pair's distance (envelope theorem): the unit vector
     between the closest points dotted with how each closest point moves when a joint turns
     (``perp(point − joint)`` in radians). It is zero where the arms touch (``gap`` at minus
-    the radii: no direction is defined) and one-sided where two arm pairs tie.
+    the radii: no direction is defined). Where closest features tie (two arm pairs, or two
+    parallel zone edges whose closest points form a segment) the clearance has a kink and
+    the gradient is one of its generalized gradients: a slope between the one-sided ones.
 
     Examples
     --------

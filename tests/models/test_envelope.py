@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 
@@ -71,6 +71,7 @@ def test_zone_clearance_matches_an_independent_polygon_model(a, b, c, d, r, t):
 
 @settings(max_examples=100, deadline=None)
 @given(a=angles, b=betas, c=angles, d=betas, r=st.floats(12.0, 45.0), t=angles)
+@example(a=99.0, b=261.0, c=0.0, d=180.0, r=12.0, t=85.0)  # parallel zone edges: a tie
 def test_zone_gradient_matches_finite_differences(a, b, c, d, r, t):
     other = [r * math.cos(math.radians(t)), r * math.sin(math.radians(t))]
     gap, grad_a, grad_b = clearance_gradient(MOONS, [0, 0], (a, b), other, (c, d))
@@ -87,14 +88,18 @@ def test_zone_gradient_matches_finite_differences(a, b, c, d, r, t):
 
 
 def _matches_a_slope(grad: float, f, at: float) -> bool:
-    """Whether ``grad`` is the central difference of ``f`` at 0 (a smooth point) or one of
-    its one-sided differences (a tie of two closest pairs, where the gradient follows one
-    of them: the clearance is their minimum, so its slope to one side is one of theirs)."""
-    h, h_side = 1e-4, 1e-6
+    """Whether ``grad`` is the central difference of ``f`` at 0 (a smooth point) or lies
+    between its one-sided differences (a kink). At a tie of closest features (two arm
+    pairs, or two parallel zone edges whose closest points form a segment) the clearance
+    is a minimum of smooth distances; its generalized gradient is then any convex
+    combination of theirs, so a slope between the two one-sided ones. At a smooth point
+    the one-sided differences agree and the interval is a point."""
+    h, h_side, tol = 1e-4, 1e-6, 1e-4
     central = float(f(h) - f(-h)) / (2 * h)
     forward = (float(f(h_side)) - at) / h_side
     backward = (at - float(f(-h_side))) / h_side
-    return min(abs(grad - slope) for slope in (central, forward, backward)) < 1e-4
+    low, high = min(forward, backward) - tol, max(forward, backward) + tol
+    return abs(grad - central) < tol or low <= grad <= high
 
 
 @settings(max_examples=200, deadline=None)
