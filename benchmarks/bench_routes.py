@@ -9,7 +9,8 @@ synthesized (``engine="auto"``, pair check on) in a child process with a wall-ti
 A row has the status, the exact states, the seconds (the whole call: every pass of the
 planned routes, the planner, the masks, the checks, the count; ``last_pass_s`` in the
 jsonl: the last pass; ``component s``: the last pass's component syntheses alone), the
-blocking pair when empty, and for a supervisor its
+child's peak resident memory (``peak MiB``: the synthesis and its plan; for a child killed
+at the budget, its peak until then), the blocking pair when empty, and for a supervisor its
 concurrent plan (``result.plan()``, in the same child within the same budget): duration,
 the longest solo move (the lower bound), their ratio, the sequential duration and the
 collisions of its continuous replay.
@@ -74,14 +75,15 @@ def run_case(n, seed, model, resolution, budget) -> dict:
     """The synthesis, then for a supervisor its plan and replay, in one child within the
     budget (a plan that overruns leaves the synthesis row)."""
     started = time.perf_counter()
-    rows = stages_in_child(_case, n, seed, model, resolution, budget_s=budget)
-    seconds = time.perf_counter() - started
+    run = stages_in_child(_case, n, seed, model, resolution, budget_s=budget)
+    rows, seconds = run.items, time.perf_counter() - started
     if not rows and seconds >= budget:
-        return dict(status="timeout", states=0, seconds=seconds,
+        return dict(status="timeout", states=0, seconds=seconds, peak_mib=run.peak_mib,
                     reason=f"over the {budget:g} s budget")
     if not rows:
-        return dict(status="failed", states=0, seconds=seconds, reason="no result")
-    row = rows[0]
+        return dict(status="failed", states=0, seconds=seconds, peak_mib=run.peak_mib,
+                    reason="no result")
+    row = dict(rows[0], peak_mib=run.peak_mib)
     if row["status"] == "ok" and len(rows) == 1:
         row["reason"] = f"synthesis and plan over the {budget:g} s budget"
     for more in rows[1:]:
@@ -141,8 +143,8 @@ def main(argv=None) -> int:
     header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
               f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per case")
     lines = [header, "", "| n | seed | model | status | states | seconds | component s | "
-             "plan s | bound s | ratio | sequential s | replay collisions | reason |",
-             "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+             "peak MiB | plan s | bound s | ratio | sequential s | replay collisions | reason |",
+             "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     print("\n".join(lines), flush=True)
     done = _finished(args.jsonl)
     rows, hybrid = [], []
@@ -158,7 +160,8 @@ def main(argv=None) -> int:
                         n=n, seed=seed, model=model,
                         **run_case(n, seed, model, args.resolution, args.budget)))
                 rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
-                cells = [f"{r['components_s']:.1f}" if "components_s" in r else "—"]
+                cells = [f"{r['components_s']:.1f}" if "components_s" in r else "—",
+                         f"{r['peak_mib']:.0f}" if r.get("peak_mib") is not None else "—"]
                 cells += [f"{r[k]:.2f}" if k in r else "—" for k in
                           ("duration", "bound", "ratio", "sequential")]
                 lines.append(f"| {n} | {seed} | {model} | {r['status']} | "

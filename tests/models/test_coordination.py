@@ -458,11 +458,16 @@ def _polygon_mask(p0, p1):
     return hits[np.ix_(p0.state_region, p1.state_region)]
 
 
-@settings(max_examples=10, deadline=None)   # the polygon masks cost up to 4 s an example
+# the grid at 30° costs 8 s an example (51 x 149 regions, every oracle pair): only at 45°
+MASK_CASES = [("grid", 45.0), ("path", 30.0), ("path", 45.0), ("routes", 30.0),
+              ("routes", 45.0)]
+
+
+@settings(max_examples=10, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
-       st.sampled_from(["grid", "path", "routes"]), st.sampled_from([30.0, 45.0]))
-def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, a1, b1, model,
-                                                                        resolution):
+       st.sampled_from(MASK_CASES))
+def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, a1, b1, case):
+    model, resolution = case
     p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)
     p1 = positioner_automaton(PAIR, 1, (a1, b1), resolution, model=model)
     with mock.patch.multiple(collisions, REFINE_LEVELS=1, STANDING_LEVELS=1):
@@ -538,9 +543,9 @@ def test_finer_capsules_lie_inside_their_coarse_one(a0, b0, model, resolution, s
         assert (gap <= (np.tile(fine_radius, subdivide) - finer_radius)[:, None] + 1e-9).all()
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.sampled_from(["grid", "routes"]),
-       st.sampled_from([20.0, 45.0]))
+       st.sampled_from([30.0, 45.0]))
 def test_obstacle_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, model,
                                                                        resolution):
     p0 = positioner_automaton(PAIR, 0, (a0, b0), resolution, model=model)

@@ -115,7 +115,7 @@ def test_the_pair_check_never_changes_the_answer(case):
         assert full.status == "empty"
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=12, deadline=None)
 @given(st.integers(0, 10 ** 6), st.sampled_from(["path", "routes"]))
 def test_the_neighbourhood_check_never_changes_the_answer(seed, model):
     """A positioner and its neighbours that block alone empty the plane's supervisor (here

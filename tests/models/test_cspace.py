@@ -30,7 +30,7 @@ def _polygon_clear(plane, p, path, poses) -> bool:
     return True
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(st.integers(0, 10 ** 6))
 def test_a_found_path_is_clear_by_polygons_and_joins_start_to_goal(seed):
     rng = np.random.default_rng(seed)

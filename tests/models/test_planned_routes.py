@@ -68,16 +68,23 @@ def test_planned_routes_refuse_what_they_cannot_do(options, message):
         coordination_supervisor(plane, a, **options)
 
 
-def test_the_planner_is_run_again_until_it_brings_the_wanted_positioners():
-    # 19 positioners, seed 42: the planner's tie order of seed 0 leaves positioner 18 at home
-    # (its first attempts bring 18 of 19; seed 2 brings all)
+def test_the_planner_is_run_again_until_it_brings_the_wanted_positioners_once_each():
+    """19 positioners, seed 42: the planner's tie order of seed 0 leaves positioner 18 at
+    home (seeds 0 and 1 bring 18 of 19; seed 2 brings all). Runs kept across calls are made
+    once, and give what fresh runs give."""
     plane = hex_focal_plane(19)
     _, a = fully_assigned(plane, seed=42)
-    once = planned_routes(plane, a, positioners=[1, 18], attempts=1)
+    from models import planned_routes as module
+    runs: dict = {}
+    with mock.patch.object(module, "_planned_run", wraps=module._planned_run) as made:
+        once = planned_routes(plane, a, positioners=[1, 18], attempts=1, runs=runs)
+        again = planned_routes(plane, a, positioners=[1, 18], runs=runs)
     assert 1 in once and 18 not in once
-    routes = planned_routes(plane, a, positioners=[1, 18])
-    assert {1, 18} <= set(routes)
-    assert np.allclose(routes[18][-1], a.poses[18])
+    assert {1, 18} <= set(again) and np.allclose(again[18][-1], a.poses[18])
+    assert made.call_count == 3 and sorted(runs) == [0, 1, 2]
+    fresh = planned_routes(plane, a, positioners=[1, 18])
+    assert sorted(fresh) == sorted(again)
+    assert all(np.array_equal(again[i], fresh[i]) for i in fresh)
     with pytest.raises(ValueError, match="attempts"):
         planned_routes(plane, a, attempts=0)
 
@@ -105,22 +112,6 @@ def test_the_planned_pass_reuses_only_what_did_not_change():
                                 routes="planned")
     touched = [p for p in pairs if 5 in p]
     assert measured.call_count == len(pairs) + 2 + len(touched)
-
-
-def test_runs_kept_across_calls_are_made_once():
-    plane = hex_focal_plane(19)
-    _, a = fully_assigned(plane, seed=42)
-    from models import planned_routes as module
-    runs: dict = {}
-    with mock.patch.object(module, "_planned_run", wraps=module._planned_run) as made:
-        first = planned_routes(plane, a, positioners=[1], runs=runs)
-        again = planned_routes(plane, a, positioners=[1, 18], runs=runs)
-    # seed 0 brings 1, seeds 0 and 1 leave 18 short, seed 2 brings both: three runs in all
-    assert made.call_count == 3 and sorted(runs) == [0, 1, 2]
-    assert 18 not in first and 18 in again
-    fresh = planned_routes(plane, a, positioners=[1, 18])
-    assert sorted(fresh) == sorted(again)
-    assert all(np.array_equal(again[i], fresh[i]) for i in fresh)
 
 
 def _empty_component(positioners, unreached=()):

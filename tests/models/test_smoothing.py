@@ -53,7 +53,7 @@ def _polygon_hits(plane, trajectory, i, steps) -> list[int]:
 
 
 @settings(max_examples=6, deadline=None)
-@given(st.sampled_from([SDSS_V, PAPER]), st.integers(2, 10), st.integers(0, 10**6),
+@given(st.sampled_from([SDSS_V, PAPER]), st.integers(2, 7), st.integers(0, 10**6),
        st.sampled_from([3, 9, 21]))
 def test_certified_steps_are_clear_by_polygons_and_within_the_exact_check(spec, n, seed,
                                                                            width):

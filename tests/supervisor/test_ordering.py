@@ -83,7 +83,7 @@ def _plants_with_exclusions(data, n: int, max_states: int = 5):
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(1, 6), st.data())
+@given(st.integers(1, 5), st.data())   # (the brute force of 6 components: 720 orders)
 def test_width_order_finds_the_cheapest_order_of_small_problems(n, data):
     plants, exclusions = _plants_with_exclusions(data, n)
     order = width_order(plants, exclusions=exclusions)
