@@ -42,8 +42,10 @@ def _own_peak_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # KiB on Linux
 
 
-def _killed_peak_mib(pid: int) -> float | None:
+def _killed_peak_mib(pid: int | None) -> float | None:
     """The peak resident set of a live process from the kernel (Linux), else None."""
+    if pid is None:
+        return None
     try:
         status = Path(f"/proc/{pid}/status").read_text()
     except OSError:
