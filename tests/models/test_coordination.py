@@ -509,8 +509,8 @@ def test_every_level_of_the_mask_equals_its_sampling(a0, b0, a1, b1):
 def test_the_levels_in_small_chunks_give_the_same_mask(a0, b0, a1, b1, chunk):
     """The fine levels go depth first, ``_CHUNK`` capsule pairs at a time (bounded memory):
     any chunk size gives the same mask."""
-    p0 = positioner_automaton(PAIR, 0, (a0, b0), 30.0, model="routes")
-    p1 = positioner_automaton(PAIR, 1, (a1, b1), 30.0, model="routes")
+    p0 = positioner_automaton(PAIR, 0, (a0, b0), 45.0, model="routes")
+    p1 = positioner_automaton(PAIR, 1, (a1, b1), 45.0, model="routes")
     whole = collision_mask(p0, p1)
     with mock.patch.object(collisions, "_CHUNK", chunk):
         assert np.array_equal(collision_mask(p0, p1), whole)

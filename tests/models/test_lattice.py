@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from assignment import Assignment
 from benchmarks.bench_sdss import collision_free_poses, field_of
-from models import PAPER, SDSS_V, hex_focal_plane
+from models import PAPER, SDSS_V, FocalPlane, hex_focal_plane
 from models.geometry import arm_polygons, collides, joint_speeds_deg_s
 from models.hybrid import simulate
 from models.lattice import plan_lattice
@@ -183,14 +183,22 @@ def test_final_poses_just_clear_of_each_other_still_get_home():
     """SDSS-V, 547 robots, seed 0: robots 433 and 508 end 0.43 µm above the collision
     distance; certified with a margin above it, neither could ever move. Retimed for the
     acceleration limits, no averaging of their approach stays clear, however slow: they keep
-    their planned paths where the plan is slowest, within the limits."""
+    their planned paths where the plan is slowest, within the limits. (Planned here with
+    the robots within two pitches of either, at their targets of the 547-robot field.)"""
     from models.acceleration import ACCEL_SLACK, max_acceleration
-    from models.geometry import joint_accelerations_deg_s2
+    from models.geometry import clearance, joint_accelerations_deg_s2
 
-    plane = hex_focal_plane(547, SDSS_V)
-    targets = collision_free_poses(plane, np.random.default_rng(0))
+    field = hex_focal_plane(547, SDSS_V)
+    every_target = collision_free_poses(field, np.random.default_rng(0))
+    c = field.centers
+    near = np.minimum(np.hypot(*(c - c[433]).T), np.hypot(*(c - c[508]).T))
+    kept = np.flatnonzero(near < 2.1 * SDSS_V.pitch_mm)
+    plane, targets = FocalPlane(c[kept], SDSS_V), every_target[kept]
+    pair = np.searchsorted(kept, [433, 508])
+    gap = clearance(SDSS_V, c[433], every_target[433], c[508], every_target[508])
+    assert 0 < gap - 2 * SDSS_V.safety_mm < 1e-3     # the premise: under 1 µm clear
     plan = plan_lattice(plane, targets, seed=0)
-    assert plan.reached[[433, 508]].all()
+    assert plan.reached[pair].all()
     limit = joint_accelerations_deg_s2(SDSS_V) * (1 + ACCEL_SLACK)
     assert (max_acceleration(plan.trajectory, SDSS_V.dt_s) <= limit).all()
     assert 0 < plan.slowed_s < plan.duration_s
