@@ -20,12 +20,14 @@ targets and its plan length.
 Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 20 --budget 60`` (about 15
 minutes here, with another benchmark on the second core) or ``--sizes 19 --seeds 5 --budget
 300`` (about half an hour for two models); ``--models routes`` runs only the models named;
+``--max-nodes N`` sets the symbolic engine's node limit (recorded in each jsonl row);
 ``--markdown FILE`` saves the table and summary.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import platform
 import statistics
@@ -46,11 +48,12 @@ from models.hybrid import simulate  # noqa: E402
 from models.plans import replay_plan  # noqa: E402
 
 MODELS = ("path", "routes", "routes+planned")
+MAX_NODES = inspect.signature(coordination_supervisor).parameters["max_nodes"].default
 """``routes+planned``: the routes model with ``routes="planned"`` (the reverse planner's
 path as a route more for the positioners of pairs that block on the default routes)."""
 
 
-def _case(n: int, seed: int, model: str, resolution: float):
+def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int):
     """The synthesis row, then (for a supervisor) its plan's and replay's row."""
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
@@ -58,7 +61,8 @@ def _case(n: int, seed: int, model: str, resolution: float):
     planned = model == "routes+planned"
     result = coordination_supervisor(plane, a, resolution_deg=resolution,
                                      model="routes" if planned else model, engine="auto",
-                                     routes="planned" if planned else None)
+                                     routes="planned" if planned else None,
+                                     max_nodes=max_nodes)
     yield dict(status=result.status, states=result.states,
                seconds=time.perf_counter() - started, reason=result.reason,
                last_pass_s=sum(result.seconds.values()),
@@ -71,11 +75,11 @@ def _case(n: int, seed: int, model: str, resolution: float):
                    at_target=replay.at_target)
 
 
-def run_case(n, seed, model, resolution, budget) -> dict:
+def run_case(n, seed, model, resolution, budget, max_nodes=MAX_NODES) -> dict:
     """The synthesis, then for a supervisor its plan and replay, in one child within the
     budget (a plan that overruns leaves the synthesis row)."""
     started = time.perf_counter()
-    run = stages_in_child(_case, n, seed, model, resolution, budget_s=budget)
+    run = stages_in_child(_case, n, seed, model, resolution, max_nodes, budget_s=budget)
     rows, seconds = run.items, time.perf_counter() - started
     if not rows and seconds >= budget:
         return dict(status="timeout", states=0, seconds=seconds, peak_mib=run.peak_mib,
@@ -127,6 +131,9 @@ def main(argv=None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[7])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--resolution", type=float, default=15.0)
+    parser.add_argument("--max-nodes", type=int, default=MAX_NODES,
+                        help="the symbolic engine's node limit per component (default: "
+                             f"coordination_supervisor's, {MAX_NODES:,})")
     parser.add_argument("--budget", type=float, default=120.0,
                         help="wall seconds per case: the synthesis, then its plan (default 120)")
     parser.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS),
@@ -141,7 +148,8 @@ def main(argv=None) -> int:
                              "(the new row is appended and replaces the old)")
     args = parser.parse_args(argv)
     header = (f"Machine: {platform.machine()}, Python {platform.python_version()}; "
-              f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per case")
+              f"{date.today()}; {args.resolution:g}°, budget {args.budget:g} s per case, "
+              f"node limit {args.max_nodes:,}")
     lines = [header, "", "| n | seed | model | status | states | seconds | component s | "
              "peak MiB | plan s | bound s | ratio | sequential s | replay collisions | reason |",
              "|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
@@ -157,8 +165,9 @@ def main(argv=None) -> int:
                 r = done.get((n, seed, model))
                 if r is None or r["status"] in args.rerun:
                     r = _saved(args.jsonl, dict(
-                        n=n, seed=seed, model=model,
-                        **run_case(n, seed, model, args.resolution, args.budget)))
+                        n=n, seed=seed, model=model, max_nodes=args.max_nodes,
+                        **run_case(n, seed, model, args.resolution, args.budget,
+                                   args.max_nodes)))
                 rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
                 cells = [f"{r['components_s']:.1f}" if "components_s" in r else "—",
                          f"{r['peak_mib']:.0f}" if r.get("peak_mib") is not None else "—"]

@@ -13,12 +13,15 @@ from models.plans import replay_plan, timed_plan
 from tests.models.strategies import assigned_planes
 
 
-@settings(max_examples=6, deadline=None)    # up to 10 s an example
+@settings(max_examples=6, deadline=None)
 @given(case=assigned_planes(5, ("oas", "target_based", "optimal"), (30.0, 45.0)))
 def test_plans_replay_without_collision_and_end_at_the_targets(case):
+    # engine "auto": explicit for the small components, symbolic for the large (the explicit
+    # engine alone takes up to 20 s on a clear 4-positioner plane of routes at 30°)
     plane, a, resolution = case
     for model in ("path", "routes"):
-        result = coordination_supervisor(plane, a, resolution_deg=resolution, model=model)
+        result = coordination_supervisor(plane, a, resolution_deg=resolution, model=model,
+                                         engine="auto")
         if result.status != "ok":
             continue
         plan = result.plan()
