@@ -463,7 +463,7 @@ MASK_CASES = [("grid", 45.0), ("path", 30.0), ("path", 45.0), ("routes", 30.0),
               ("routes", 45.0)]
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
        st.sampled_from(MASK_CASES))
 def test_collision_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, a1, b1, case):

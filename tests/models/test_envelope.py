@@ -66,7 +66,10 @@ def test_zone_clearance_matches_an_independent_polygon_model(a, b, c, d, r, t):
     got = float(clearance(MOONS, [0, 0], (a, b), other, (c, d)))
     want = _independent_clearance(MOONS, [0, 0], (a, b), other, (c, d))
     assert got == pytest.approx(want, abs=1e-7)
-    assert bool(collides(MOONS, [0, 0], (a, b), other, (c, d))) == (want < 2 * MOONS.safety_mm)
+    if abs(want - 2 * MOONS.safety_mm) > 1e-7:   # (at the collision distance itself, the
+        # two models' rounding decides; hypothesis found 0.999999999999999 against 1)
+        assert bool(collides(MOONS, [0, 0], (a, b), other, (c, d))) == \
+            (want < 2 * MOONS.safety_mm)
 
 
 @settings(max_examples=100, deadline=None)

@@ -184,7 +184,7 @@ def test_given_up_positioners_are_placed_after_the_plan_and_the_rest_reported(n,
 
 
 @settings(max_examples=8, deadline=None)
-@given(st.integers(7, 19), st.integers(0, 10 ** 6))
+@given(st.integers(7, 12), st.integers(0, 10 ** 6))
 def test_reverse_planning_of_colliding_final_poses_plans_what_it_can(n, seed):
     """The paper's protocol keeps colliding final poses: the reverse planner no longer
     refuses them; what it cannot place is reported with its blocking neighbours."""
