@@ -129,7 +129,9 @@ def _saved(path: Path | None, row: dict) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[7])
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default 10)")
+    parser.add_argument("--seed-list", type=int, nargs="+", metavar="SEED",
+                        help="these seeds instead of 0..N-1")
     parser.add_argument("--resolution", type=float, default=15.0)
     parser.add_argument("--max-nodes", type=int, default=MAX_NODES,
                         help="the symbolic engine's node limit per component (default: "
@@ -157,7 +159,7 @@ def main(argv=None) -> int:
     done = _finished(args.jsonl)
     rows, hybrid = [], []
     for n in args.sizes:
-        for seed in range(args.seeds):
+        for seed in args.seed_list or range(args.seeds):
             h = done.get((n, seed, "hybrid")) or _saved(args.jsonl, dict(
                 n=n, seed=seed, model="hybrid", **hybrid_row(n, seed)))
             hybrid.append(h)
