@@ -48,9 +48,11 @@ from models.hybrid import simulate  # noqa: E402
 from models.plans import replay_plan  # noqa: E402
 
 MODELS = ("path", "routes", "routes+planned")
-MAX_NODES = inspect.signature(coordination_supervisor).parameters["max_nodes"].default
 """``routes+planned``: the routes model with ``routes="planned"`` (the reverse planner's
 path as a route more for the positioners of pairs that block on the default routes)."""
+
+MAX_NODES = inspect.signature(coordination_supervisor).parameters["max_nodes"].default
+"""The default of ``--max-nodes``: ``coordination_supervisor``'s own node limit."""
 
 
 def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int):

@@ -30,7 +30,8 @@ def test_a_finished_child_reports_what_it_yielded_and_its_peak():
 
 
 def test_a_killed_child_keeps_its_early_stages_and_the_kernels_peak():
-    run = stages_in_child(_hold_then, 60.0, budget_s=5)
+    # (the budget leaves a loaded machine time to spawn the child and import numpy)
+    run = stages_in_child(_hold_then, 60.0, budget_s=8)
     assert run.items == ["started"]
     assert run.peak_mib is not None and run.peak_mib >= _HELD_MIB
 
