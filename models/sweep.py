@@ -11,7 +11,8 @@ together, so between samples ``k`` and ``k + 1`` of ``m`` it stays above
 ``(g_k + g_{k+1} − (L_a + L_b)/m) / 2``. :func:`swept_clearance` evaluates that bound and
 halves the intervals whose bound is below the threshold (only those: the refinement follows
 the closest approach) until every interval's bound is within :data:`SWEEP_TOLERANCE_MM` of
-the threshold or above, a sample falls below it, or :data:`MAX_DEPTH` halvings are made.
+the threshold or above, a sample falls more than that below it, or :data:`MAX_DEPTH`
+halvings are made.
 """
 
 from __future__ import annotations
@@ -107,9 +108,11 @@ def swept_clearance(spec: PositionerSpec, center_a, start_a, end_a, center_b, st
 
     Arrays of ``(m, 2)`` poses and centres, one row per pair. Where the result is at least
     ``threshold_mm − SWEEP_TOLERANCE_MM`` the pair provably stays that far apart during the
-    whole move; below, either a sampled pose is below the threshold (the value is that
-    sample's clearance) or the bound could not be lifted within :data:`MAX_DEPTH` halvings
-    (the value is the bound). ``ends`` may pass the clearances at the two ends.
+    whole move; below, either a sampled pose is below ``threshold_mm − tolerance_mm`` (the
+    value is that sample's clearance) or the bound could not be lifted within
+    :data:`MAX_DEPTH` halvings (the value is the bound). A sample between the two is no
+    verdict: the intervals beside it are halved on. ``ends`` may pass the clearances at the
+    two ends.
     ``tolerance_mm`` (:data:`SWEEP_TOLERANCE_MM` by default) is how far below the
     threshold a certified pair may come; 0 certifies the threshold itself (a pair starting
     just above it then needs more halvings near that end).
@@ -160,7 +163,9 @@ def swept_clearance(spec: PositionerSpec, center_a, start_a, end_a, center_b, st
     ga, gb = g_start, g_end
     low[np.unique(pair)] = np.inf            # rebuilt from the intervals that close
     failed = np.zeros(low.size, dtype=bool)
-    below = ga < threshold_mm                # a sample of the first split is already below
+    # a sample counts against the pair only below ``accept``: one between ``accept`` and the
+    # threshold proves nothing about the points beside it, so its intervals are refined on
+    below = ga < accept                      # a sample of the first split is already below
     np.minimum.at(low, pair[below], ga[below])
     failed[pair[below]] = True
     bound = (ga + gb - spread[pair] * (t1 - t0)) / 2
@@ -175,7 +180,7 @@ def swept_clearance(spec: PositionerSpec, center_a, start_a, end_a, center_b, st
         gm = clearance(spec, center_a[pair], start_a[pair] + middle[:, None]
                        * (end_a[pair] - start_a[pair]), center_b[pair],
                        start_b[pair] + middle[:, None] * (end_b[pair] - start_b[pair]))
-        below = gm < threshold_mm
+        below = gm < accept
         np.minimum.at(low, pair[below], gm[below])
         failed[pair[below]] = True
         # two halves per interval; a half is closed when its bound reaches ``accept``

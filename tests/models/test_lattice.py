@@ -5,7 +5,7 @@ report what they leave home."""
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from assignment import Assignment
@@ -51,6 +51,7 @@ def _check_plan(plane, targets, plan):
 
 @settings(max_examples=8, deadline=None)
 @given(st.sampled_from([SDSS_V, PAPER]), st.integers(2, 12), st.integers(0, 10**6))
+@example(spec=PAPER, n=8, seed=2539)   # a step certified while it passed 0.17 µm too close
 def test_plans_hold_speeds_and_limits_and_are_clear_by_polygons(spec, n, seed):
     plane = hex_focal_plane(n, spec)
     targets = collision_free_poses(plane, np.random.default_rng(seed))

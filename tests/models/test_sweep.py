@@ -3,7 +3,7 @@ shapely polygons at sub-steps."""
 
 import numpy as np
 import shapely
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from assignment import assign, resolve_final_collisions
@@ -32,6 +32,23 @@ def test_the_bound_is_sound_and_certifies_only_what_holds(a0, a1, b0, b1, distan
         assert dense.min() >= threshold - SWEEP_TOLERANCE_MM - slack
     else:                                        # refused: the pair does come that close
         assert dense.min() < threshold + slack
+
+
+@settings(max_examples=100, deadline=None)
+@given(poses, poses, poses, st.floats(15, 45), st.floats(1e-5, 9e-4))
+def test_a_dip_just_beyond_the_tolerance_is_not_certified(a0, a1, b, distance, dip):
+    """The threshold set so that A's closest approach to B (standing still) is ``dip`` more
+    than the tolerance below it: refinement samples then fall between the threshold and
+    the tolerance below it, and none of them may end the search as a verdict."""
+    start_a, end_a, still = np.array([a0]), np.array([a1]), np.array([b])
+    t = np.linspace(0.0, 1.0, 4001)[:, None]
+    dense = clearance(PAPER, [0.0, 0.0], start_a + t * (end_a - start_a), [distance, 0.0],
+                      still)
+    threshold = float(dense.min()) + SWEEP_TOLERANCE_MM + dip   # the true minimum is lower
+    assume(min(dense[0], dense[-1]) >= threshold)     # the closest approach inside the move
+    low = swept_clearance(PAPER, [[0.0, 0.0]], start_a, end_a, [[distance, 0.0]], still,
+                          still, threshold)[0]
+    assert low < threshold - SWEEP_TOLERANCE_MM
 
 
 def _arm_shapes(spec, centers, frame):
