@@ -112,6 +112,14 @@ def _hybrid_summary(runs: list[dict], n: int) -> str:
             f"{sum(h['collisions'] for h in runs)}")
 
 
+def _spread(values: list[float]) -> str:
+    """The median and the 10th–90th percentiles, in seconds."""
+    if not values:
+        return "—"
+    p10, p50, p90 = np.percentile(values, [10, 50, 90])
+    return f"{p50:.1f} ({p10:.1f}–{p90:.1f})"
+
+
 def _finished(path: Path | None) -> dict:
     """The cases a ``--jsonl`` file holds, by ``(n, seed, model)`` (``"hybrid"`` for the
     reverse planner's row)."""
@@ -182,9 +190,10 @@ def main(argv=None) -> int:
                              + " | ".join(cells) + f" | {r.get('collisions', '—')} | "
                              f"{r['reason'][:80]} |")
                 print(lines[-1], flush=True)
-    lines += ["", "| n | model | seeds | ok | empty | timeout | seconds median | plan ratio "
-              "median (range) | ok where the reverse planner completes |",
-              "|---:|---|---:|---:|---:|---:|---:|---|---|"]
+    lines += ["", "| n | model | seeds | ok | empty | timeout | seconds median (p10–p90) | "
+              "ok: seconds median (p10–p90) | peak MiB (range) | plan ratio median (range) | "
+              "ok where the reverse planner completes |",
+              "|---:|---|---:|---:|---:|---:|---|---|---|---|---|"]
     for n in args.sizes:
         for model in args.models:
             mine = [r for r in rows if r["n"] == n and r["model"] == model]
@@ -193,10 +202,13 @@ def main(argv=None) -> int:
             complete = [r for r in mine if r["hybrid_complete"]]
             ratio = (f"{statistics.median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f})"
                      if ratios else "—")
+            peaks = [r["peak_mib"] for r in mine if r.get("peak_mib") is not None]
             lines.append(f"| {n} | {model} | {len(mine)} | {len(ok)} | "
                          f"{sum(r['status'] == 'empty' for r in mine)} | "
                          f"{sum(r['status'] in ('timeout', 'over_limit') for r in mine)} | "
-                         f"{statistics.median(r['seconds'] for r in mine):.1f} | {ratio} | "
+                         f"{_spread([r['seconds'] for r in mine])} | "
+                         f"{_spread([r['seconds'] for r in ok])} | "
+                         f"{f'{min(peaks):.0f}–{max(peaks):.0f}' if peaks else '—'} | {ratio} | "
                          f"{sum(r['status'] == 'ok' for r in complete)} of {len(complete)} |")
     lines.append("")
     lines.append("Reverse hybrid planner on the same planes: "
