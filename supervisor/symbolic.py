@@ -929,15 +929,20 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             if not flag[name]:
                 uncontrollable |= problem.per_event[name]
         rename = enc.renaming(shared, "x", "y")
-        into = bdd.false
+        into, inside = bdd.false, bdd.false
         for k, l, pair in pairs:
             if k in shared or l in shared:
+                inside |= pair
                 into |= bdd.let(rename, pair)
         if into != bdd.false:
             # an uncontrollable move into an excluded pair makes its source bad
             bad.append(cudd.and_exists(uncontrollable, into, [n for k in shared for n in enc.y[k]]))
-            relation &= ~into
-            uncontrollable &= ~into
+            # no move into an excluded pair, nor out of one: no search meets such a state
+            # (the initial state is in none, and no move enters one), and without those
+            # sources the relations and their closures are about 20 % smaller and close
+            # 30 % faster (docs/symbolic.md)
+            relation &= ~into & ~inside
+            uncontrollable &= ~into & ~inside
         problem.groups.append(_Group(list(shared), relation, uncontrollable, names))
     # groups in variable order: the sets met while saturating group after group then grow
     # along the order, which keeps their BDDs small
