@@ -941,8 +941,9 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             # (the initial state is in none, and no move enters one), and without those
             # sources the relations and their closures are about 20 % smaller and close
             # 30 % faster (docs/symbolic.md)
-            relation &= ~into & ~inside
-            uncontrollable &= ~into & ~inside
+            clear = ~(into | inside)
+            relation &= clear
+            uncontrollable &= clear
         problem.groups.append(_Group(list(shared), relation, uncontrollable, names))
     # groups in variable order: the sets met while saturating group after group then grow
     # along the order, which keeps their BDDs small
