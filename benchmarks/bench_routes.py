@@ -6,9 +6,11 @@ one joint line; ``routes``: the line, alpha first, beta first; ``routes+planned`
 and the reverse planner's path for the positioners of a pair that blocks on them) the
 coordination supervisor is
 synthesized (``engine="auto"``, pair check on) in a child process with a wall-time budget.
-A row has the status, the exact states, the seconds (the whole call: every pass of the
-planned routes, the planner, the masks, the checks, the count; ``last_pass_s`` in the
-jsonl: the last pass; ``component s``: the last pass's component syntheses alone), the
+A row has the status (``nonempty``: a component passed the node or time limit, and the
+witness search found a complete coordination of it), the exact states, the seconds (the
+whole call: every pass of the planned routes, the planner, the masks, the checks, the
+count; ``last_pass_s`` in the jsonl: the last pass; ``component s``: the last pass's
+component syntheses alone), the
 child's peak resident memory (``peak MiB``: the synthesis and its plan; for a child killed
 at the budget, its peak until then), the blocking pair when empty, and for a supervisor its
 concurrent plan (``result.plan()``, in the same child within the same budget): duration,
@@ -55,7 +57,13 @@ MAX_NODES = inspect.signature(coordination_supervisor).parameters["max_nodes"].d
 """The default of ``--max-nodes``: ``coordination_supervisor``'s own node limit."""
 
 
-def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int):
+SUPERVISED = ("ok", "nonempty")
+"""The statuses of a supervisor that exists: exactly counted, or past a limit with a
+complete coordination found (size unknown)."""
+
+
+def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int,
+          max_seconds: float | None = None):
     """The synthesis row, then (for a supervisor) its plan's and replay's row."""
     plane = hex_focal_plane(n)
     _, a = fully_assigned(plane, seed=seed)
@@ -64,12 +72,12 @@ def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int):
     result = coordination_supervisor(plane, a, resolution_deg=resolution,
                                      model="routes" if planned else model, engine="auto",
                                      routes="planned" if planned else None,
-                                     max_nodes=max_nodes)
+                                     max_nodes=max_nodes, max_seconds=max_seconds)
     yield dict(status=result.status, states=result.states,
                seconds=time.perf_counter() - started, reason=result.reason,
                last_pass_s=sum(result.seconds.values()),
                components_s=sum(c.seconds for c in result.components))
-    if result.status == "ok":
+    if result.status in SUPERVISED:
         timed = result.plan()
         replay = replay_plan(plane, timed, a.poses)
         yield dict(duration=timed.duration_s, bound=timed.lower_bound_s, ratio=timed.ratio,
@@ -77,11 +85,13 @@ def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int):
                    at_target=replay.at_target)
 
 
-def run_case(n, seed, model, resolution, budget, max_nodes=MAX_NODES) -> dict:
+def run_case(n, seed, model, resolution, budget, max_nodes=MAX_NODES, max_seconds=None
+             ) -> dict:
     """The synthesis, then for a supervisor its plan and replay, in one child within the
     budget (a plan that overruns leaves the synthesis row)."""
     started = time.perf_counter()
-    run = stages_in_child(_case, n, seed, model, resolution, max_nodes, budget_s=budget)
+    run = stages_in_child(_case, n, seed, model, resolution, max_nodes, max_seconds,
+                          budget_s=budget)
     rows, seconds = run.items, time.perf_counter() - started
     if not rows and seconds >= budget:
         return dict(status="timeout", states=0, seconds=seconds, peak_mib=run.peak_mib,
@@ -90,7 +100,7 @@ def run_case(n, seed, model, resolution, budget, max_nodes=MAX_NODES) -> dict:
         return dict(status="failed", states=0, seconds=seconds, peak_mib=run.peak_mib,
                     reason="no result")
     row = dict(rows[0], peak_mib=run.peak_mib)
-    if row["status"] == "ok" and len(rows) == 1:
+    if row["status"] in SUPERVISED and len(rows) == 1:
         row["reason"] = f"synthesis and plan over the {budget:g} s budget"
     for more in rows[1:]:
         row.update(more)
@@ -146,6 +156,10 @@ def main(argv=None) -> int:
     parser.add_argument("--max-nodes", type=int, default=MAX_NODES,
                         help="the symbolic engine's node limit per component (default: "
                              f"coordination_supervisor's, {MAX_NODES:,})")
+    parser.add_argument("--max-seconds", type=float,
+                        help="the symbolic engine's wall-time limit per component (default: "
+                             "none); past it, or past the node limit, the witness search "
+                             "answers (status nonempty) or the row is over_limit")
     parser.add_argument("--budget", type=float, default=120.0,
                         help="wall seconds per case: the synthesis, then its plan (default 120)")
     parser.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS),
@@ -155,7 +169,7 @@ def main(argv=None) -> int:
                         help="append each finished case here, and skip the cases it holds "
                              "(a run that stopped resumes)")
     parser.add_argument("--rerun", nargs="+", default=[], metavar="STATUS",
-                        choices=("empty", "timeout", "over_limit", "failed"),
+                        choices=("empty", "timeout", "over_limit", "failed", "nonempty"),
                         help="run again the cases --jsonl holds with one of these statuses "
                              "(the new row is appended and replaces the old)")
     args = parser.parse_args(argv)
@@ -178,8 +192,9 @@ def main(argv=None) -> int:
                 if r is None or r["status"] in args.rerun:
                     r = _saved(args.jsonl, dict(
                         n=n, seed=seed, model=model, max_nodes=args.max_nodes,
+                        max_seconds=args.max_seconds,
                         **run_case(n, seed, model, args.resolution, args.budget,
-                                   args.max_nodes)))
+                                   args.max_nodes, args.max_seconds)))
                 rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
                 cells = [f"{r['components_s']:.1f}" if "components_s" in r else "—",
                          f"{r['peak_mib']:.0f}" if r.get("peak_mib") is not None else "—"]
@@ -190,26 +205,30 @@ def main(argv=None) -> int:
                              + " | ".join(cells) + f" | {r.get('collisions', '—')} | "
                              f"{r['reason'][:80]} |")
                 print(lines[-1], flush=True)
-    lines += ["", "| n | model | seeds | ok | empty | timeout | seconds median (p10–p90) | "
+    lines += ["", "| n | model | seeds | ok | non-empty, size unknown | empty | "
+              "timeout or over limit | seconds median (p10–p90) | "
               "ok: seconds median (p10–p90) | peak MiB (range) | plan ratio median (range) | "
-              "ok where the reverse planner completes |",
-              "|---:|---|---:|---:|---:|---:|---|---|---|---|---|"]
+              "a supervisor where the reverse planner completes |",
+              "|---:|---|---:|---:|---:|---:|---:|---|---|---|---|---|"]
     for n in args.sizes:
         for model in args.models:
             mine = [r for r in rows if r["n"] == n and r["model"] == model]
             ok = [r for r in mine if r["status"] == "ok"]
-            ratios = [r["ratio"] for r in ok if "ratio" in r]   # (a plan may overrun)
+            ratios = [r["ratio"] for r in mine   # (a plan may overrun)
+                      if r["status"] in SUPERVISED and "ratio" in r]
             complete = [r for r in mine if r["hybrid_complete"]]
             ratio = (f"{statistics.median(ratios):.2f} ({min(ratios):.2f}–{max(ratios):.2f})"
                      if ratios else "—")
             peaks = [r["peak_mib"] for r in mine if r.get("peak_mib") is not None]
             lines.append(f"| {n} | {model} | {len(mine)} | {len(ok)} | "
+                         f"{sum(r['status'] == 'nonempty' for r in mine)} | "
                          f"{sum(r['status'] == 'empty' for r in mine)} | "
                          f"{sum(r['status'] in ('timeout', 'over_limit') for r in mine)} | "
                          f"{_spread([r['seconds'] for r in mine])} | "
                          f"{_spread([r['seconds'] for r in ok])} | "
                          f"{f'{min(peaks):.0f}–{max(peaks):.0f}' if peaks else '—'} | {ratio} | "
-                         f"{sum(r['status'] == 'ok' for r in complete)} of {len(complete)} |")
+                         f"{sum(r['status'] in SUPERVISED for r in complete)} of "
+                         f"{len(complete)} |")
     lines.append("")
     lines.append("Reverse hybrid planner on the same planes: "
                  + "; ".join(_hybrid_summary([h for h in hybrid if h["n"] == n], n)

@@ -11,7 +11,8 @@ Every row has ``population``, ``assigner``, ``scenarios`` and, per metric, ``<me
   ``reduced_states`` was reduced; their median and percentiles are taken on a log scale, the
   mean is the arithmetic mean, the paper's average) and
   ``synthesis_seconds`` (over all scenarios); status counts ``status_ok``, ``status_empty``,
-  ``status_over_limit``.
+  ``status_over_limit``, ``status_nonempty`` (past a limit, with a complete coordination
+  found: a supervisor that exists, of unknown size).
 - ``hybrid``: ``converged`` (positioners at their targets), ``convergence_rate`` (converged
   over the positioners coordinated),
   ``convergence_of_assigned`` (converged over the positioners the assigner gave a target; the
@@ -38,7 +39,7 @@ METRICS = {
 }
 LOG_METRICS = frozenset({"states", "transitions", "largest_component", "modular_states",
                          "reduced_states"})
-STATUSES = ("ok", "empty", "over_limit")
+STATUSES = ("ok", "empty", "over_limit", "nonempty")
 
 
 def _statistics(values: list, log: bool) -> dict:

@@ -20,6 +20,7 @@ _COLUMNS = {
         ("scenarios", "scenarios", None), ("assigned median", "assigned_median", "number"),
         ("kept median", "coordinated_median", "number"), ("ok", "status_ok", None),
         ("empty", "status_empty", None), ("over limit", "status_over_limit", None),
+        ("non-empty, size unknown", "status_nonempty", None),
         ("states median", "states_median", "count"),
         ("states p10–p90", ("states_p10", "states_p90"), "count"),
         ("states mean", "states_mean", "count"),

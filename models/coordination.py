@@ -46,12 +46,13 @@ class ComponentResult:
     states: int
     _transitions: Any = field(repr=False)  # an int, or the core's part that counts them
     seconds: float
-    status: str                      # "ok", "empty" or "over_limit"
+    status: str                      # "ok", "empty", "over_limit" or "nonempty"
     reason: str = ""
     supervisor: Any = field(default=None, repr=False)  # Automaton or SymbolicSupervisor
     engine: str = "explicit"
     nodes: int = 0                   # BDD nodes of a symbolic supervisor
     unreached: tuple[int, ...] = ()  # empty and symbolic: positioners that never arrive
+    witness: list[str] | None = field(default=None, repr=False)  # "nonempty": one string
 
     @property
     def transitions(self) -> int:
@@ -100,7 +101,10 @@ class CoordinationResult:
     ----------
     status : str
         ``"ok"``; ``"empty"`` when no complete coordination exists (``reason`` says why);
-        ``"over_limit"`` when a component passed ``max_states`` (``reason`` names it).
+        ``"over_limit"`` when a component passed a limit (``reason`` names it);
+        ``"nonempty"`` when one passed a limit but a complete coordination of it was found
+        and checked (:mod:`supervisor.witness`): the supervisor is not empty, its size is
+        unknown, and ``schedule`` and ``plan`` follow that coordination.
     states, transitions : int
         Exact sizes of the whole plane's supervisor (0 unless ``status == "ok"``).
     components : list of ComponentResult
@@ -165,18 +169,23 @@ class CoordinationResult:
         """An event string from home to all-at-target (component after component): the
         shortest (breadth-first on an explicit component; by A* on a symbolic one where it
         finds it in 5,000 expansions, else whole moves of one positioner at a time,
-        :meth:`~supervisor.symbolic.SymbolicSupervisor.accepted_string`).
+        :meth:`~supervisor.symbolic.SymbolicSupervisor.accepted_string`); a ``"nonempty"``
+        component's witness.
 
-        Raises ValueError when the status is not ``"ok"``.
+        Raises ValueError when the status is neither ``"ok"`` nor ``"nonempty"``.
         """
-        if self.status != "ok":
+        if self.status not in ("ok", "nonempty"):
             raise ValueError(f"no schedule: the supervisor is {self.status} ({self.reason})")
         if self._schedule is None:
             events: list[str] = []
             for component in self.components:
                 sup = component.supervisor
-                events += (sup.accepted_string() if component.engine == "symbolic"
-                           else shortest_accepted_string(sup))
+                if component.witness is not None:
+                    events += component.witness
+                elif component.engine == "symbolic":
+                    events += sup.accepted_string()
+                else:
+                    events += shortest_accepted_string(sup)
             self._schedule = Schedule(events, self.automata)
         return self._schedule
 
@@ -184,8 +193,8 @@ class CoordinationResult:
         """The schedule as a concurrent timed plan (:func:`~models.plans.timed_plan`): every
         move starts as soon as each neighbour has left the states, earlier in the schedule,
         that collide with it, at the spec's joint speeds; ``duration_s`` against
-        ``lower_bound_s``, the longest solo move. Raises ValueError when the status is not
-        ``"ok"``."""
+        ``lower_bound_s``, the longest solo move. Raises ValueError when the status is
+        neither ``"ok"`` nor ``"nonempty"``."""
         return timed_plan(self.schedule().events, self.automata, self.conflict_pairs,
                           self.collision_masks)
 
@@ -195,7 +204,9 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                             engine: str = "explicit", max_nodes: int | None = 20_000_000,
                             order: str = "width", pair_check: bool = True,
                             routes=None, still_poses=None,
-                            neighbourhood_check: bool = True) -> CoordinationResult:
+                            neighbourhood_check: bool = True,
+                            max_seconds: float | None = None,
+                            witness: bool = True) -> CoordinationResult:
     """Synthesize the coordination supervisor of an assigned focal plane.
 
     Parameters
@@ -234,6 +245,14 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         component records its ``engine``.
     max_nodes : int, optional
         The symbolic engine's limit (BDD nodes); past it the component is "over_limit".
+    max_seconds : float, optional
+        The symbolic engine's wall-time limit per component; past it the component is
+        "over_limit".
+    witness : bool
+        For a component past a limit, search for one complete coordination
+        (:func:`~supervisor.witness.find_witness`, positioners put in one at a time between
+        the moves of those already placed): found and checked, the component is
+        "nonempty" (docs/coordination.md).
     pair_check : bool
         First synthesize the supervisor of every conflicting pair alone (explicitly, a few
         hundred states each): if one is empty, so is the whole plane's (the plane's
@@ -277,12 +296,14 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
                                          max_states=max_states, engine=engine,
                                          max_nodes=max_nodes, order=order,
                                          pair_check=pair_check,
-                                         neighbourhood_check=neighbourhood_check))
+                                         neighbourhood_check=neighbourhood_check,
+                                         max_seconds=max_seconds, witness=witness))
     return _coordination(focal_plane, assignment, routes, still_poses,
                          dict(resolution_deg=resolution_deg, model=model,
                               max_states=max_states, engine=engine, max_nodes=max_nodes,
                               order=order, pair_check=pair_check,
-                              neighbourhood_check=neighbourhood_check))
+                              neighbourhood_check=neighbourhood_check,
+                              max_seconds=max_seconds, witness=witness))
 
 
 def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, options: dict,
@@ -291,7 +312,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
     same plane and assignment whose automata (and the masks of pairs of them) are reused
     where a positioner's automaton comes out the same."""
     engine = available_engine(options["engine"], stacklevel=4)
-    order, max_states, max_nodes = options["order"], options["max_states"], options["max_nodes"]
+    order = options["order"]
     if order not in ORDERS:
         raise ValueError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
     started = time.perf_counter()
@@ -321,7 +342,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
     clear: set[tuple[int, ...]] = set()
     if not reasons and options["neighbourhood_check"]:
         groups, clear = _blocking_neighbourhoods(automata, pair_masks, obstacle_specs, engine,
-                                                 order, max_states, max_nodes, previous)
+                                                 order, options, previous)
         reasons += [_group_reason(g) for g in groups]
     components: list[ComponentResult] = []
     states, transitions = 0, 0   # (transitions: an int, or the core's result, counted later)
@@ -332,7 +353,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
         states = 1                                  # nothing moves: the one-state supervisor
     else:
         sup = _synthesis(assigned, automata, pair_masks, obstacle_specs, engine, order,
-                         max_states, max_nodes)
+                         options)
         components = [_component(part, assigned) for part in sup.parts]
         status, reason = sup.status, next((_failure(c) for c in components
                                            if c.status != "ok"), "")
@@ -412,7 +433,7 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
 
 
 def _synthesis(assigned: list[int], automata, pair_masks, obstacle_specs, engine: str,
-               order: str, max_states, max_nodes):
+               order: str, options: dict):
     """One call into the core: the positioners as plant components, the pair
     specifications as state-pair exclusions (TCT's mutex: the composition then encodes the
     positioners only, not the pairs), the obstacle specs as spec components; the core
@@ -427,14 +448,19 @@ def _synthesis(assigned: list[int], automata, pair_masks, obstacle_specs, engine
     def reversible(plants: tuple[int, ...], part: SynthesisProblem) -> bool:
         return _undoable([automata[assigned[k]] for k in plants], part.exclusions)
 
-    return synthesize(problem, engine=engine, order=order, max_states=max_states,
-                      max_nodes=max_nodes, reversible=reversible)
+    return synthesize(problem, engine=engine, order=order, max_states=options["max_states"],
+                      max_nodes=options["max_nodes"], max_seconds=options["max_seconds"],
+                      reversible=reversible, witness=options["witness"])
 
 
 def _failure(component: ComponentResult) -> str:
     group = list(component.positioners)
     if component.status == "empty":
         return f"no complete coordination of positioners {group}"
+    if component.status == "nonempty":
+        return (f"component of positioners {group}: {component.reason}; a complete "
+                "coordination of it was found (the supervisor is not empty, its size is "
+                "unknown)")
     return f"component of positioners {group}: {component.reason}"
 
 
@@ -444,7 +470,8 @@ def _component(part: Part, assigned: list[int]) -> ComponentResult:
     reason = {"ok": "", "empty": "no complete coordination"}.get(part.status, str(part.error))
     return ComponentResult(positioners, part.plant_states, part.n_states, part,
                            part.seconds, part.status, reason, part.supervisor, part.engine,
-                           part.n_nodes, tuple(assigned[k] for k in part.unreached))
+                           part.n_nodes, tuple(assigned[k] for k in part.unreached),
+                           part.witness)
 
 
 def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
@@ -550,7 +577,7 @@ do)."""
 
 
 def _blocking_neighbourhoods(automata, pair_masks, obstacle_specs, engine: str, order: str,
-                             max_states, max_nodes, previous: CoordinationResult | None
+                             options: dict, previous: CoordinationResult | None
                              ) -> tuple[list[BlockingGroup], set[tuple[int, ...]]]:
     """Each positioner of a large conflict component with its conflicting neighbours,
     synthesized alone, the largest first: the blocking ones, and the clear ones. A
@@ -570,12 +597,13 @@ def _blocking_neighbourhoods(automata, pair_masks, obstacle_specs, engine: str, 
         members = set(star)
         if len(star) < 3 or any(members <= set(c) for c in clear):
             continue
+        max_states = options["max_states"]
         if engine == "explicit" and max_states is not None and math.prod(
                 automata[k].automaton.n_states for k in star) > max_states:
             continue
         masks = {p: m for p, m in pair_masks.items() if set(p) <= members}
         sup = _synthesis(list(star), automata, masks, obstacle_specs, engine, order,
-                         max_states, max_nodes)
+                         dict(options, witness=False))
         if sup.status == "ok":
             clear.add(star)
         elif sup.status == "empty":

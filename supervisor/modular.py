@@ -21,7 +21,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from supervisor.automaton import Automaton
@@ -32,11 +32,14 @@ from supervisor.problem import Exclusion, SynthesisProblem
 from supervisor.reachability import trim
 from supervisor.symbolic import cudd_available, require_cudd, symbolic_supcon
 from supervisor.synthesis import is_nonblocking, supcon
+from supervisor.witness import find_witness
 
 __all__ = ["AUTO_SYMBOLIC_ABOVE", "ENGINES", "LocalModular", "Part", "ProductSupervisor",
            "available_engine", "is_nonconflicting", "local_modular_supcon", "synthesize"]
 
 ENGINES = ("explicit", "symbolic", "auto")
+_UNANSWERED = ("empty", "over_limit")
+"""The part statuses that stop :func:`synthesize`: the product is empty or unknown."""
 AUTO_SYMBOLIC_ABOVE = 10 ** 6
 """``engine="auto"``: parts whose plant product has more states go symbolic."""
 
@@ -143,14 +146,17 @@ class Part:
     plant_states : int
         States of its plant product (exact).
     status : str
-        ``"ok"``, ``"empty"`` (no nonblocking controllable behaviour) or ``"over_limit"``
-        (``error`` says which limit).
+        ``"ok"``, ``"empty"`` (no nonblocking controllable behaviour), ``"over_limit"``
+        (``error`` says which limit) or ``"nonempty"``: over the limit, but a witness
+        (:mod:`supervisor.witness`) proves the supervisor non-empty; its size is unknown.
     engine : str
         ``"explicit"`` or ``"symbolic"``.
     seconds : float
     supervisor : Automaton or SymbolicSupervisor or None
         None when over the limit.
     error : StateLimitError or None
+    witness : list of str or None
+        ``"nonempty"``: an event string of the part that every supervisor of it accepts.
     """
 
     plants: tuple[int, ...]
@@ -161,6 +167,7 @@ class Part:
     seconds: float
     supervisor: Any = field(default=None, repr=False)
     error: StateLimitError | None = field(default=None, repr=False)
+    witness: list[str] | None = field(default=None, repr=False)
 
     @property
     def n_states(self) -> int:
@@ -192,10 +199,13 @@ class ProductSupervisor:
     ----------
     problem : SynthesisProblem
     parts : list of Part
-        In order of their first plant component, up to the first part that is not ``"ok"``
-        (the others are not synthesized: the product is empty or unknown anyway).
+        In order of their first plant component, up to the first part that is
+        ``"empty"`` or ``"over_limit"`` (the others are not synthesized: the product is
+        empty or unknown anyway).
     status : str
-        ``"ok"``, or the status of the first part that is not.
+        ``"ok"`` when every part is; else the status of the first part that is
+        ``"empty"`` or ``"over_limit"``; else ``"nonempty"`` (a part past its limit has a
+        witness: the product is non-empty, its size unknown).
     n_states, n_transitions : int
         Exact sizes of the product, ``Π S_c`` and ``Σ_c T_c · Π_{d≠c} S_d`` (0 unless ok).
     """
@@ -205,7 +215,9 @@ class ProductSupervisor:
 
     @property
     def status(self) -> str:
-        return next((p.status for p in self.parts if p.status != "ok"), "ok")
+        statuses = [p.status for p in self.parts]
+        return next((s for s in statuses if s in _UNANSWERED),
+                    "nonempty" if "nonempty" in statuses else "ok")
 
     @property
     def error(self) -> StateLimitError | None:
@@ -277,8 +289,9 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
                exclusions: Sequence[Exclusion] = (), *, engine: str = "explicit",
                order: str | Callable[[SynthesisProblem], Sequence[int]] = "shared",
                max_states: int | None = None, max_nodes: int | None = None,
-               reversible: Callable[[tuple[int, ...], SynthesisProblem], bool] | None = None
-               ) -> ProductSupervisor:
+               max_seconds: float | None = None,
+               reversible: Callable[[tuple[int, ...], SynthesisProblem], bool] | None = None,
+               witness: bool = False) -> ProductSupervisor:
     """The supervisor of a problem, part by independent part, on the engine of choice.
 
     Parameters
@@ -296,11 +309,18 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
     max_states, max_nodes : int, optional
         Each part's limit on the explicit engine (states) and on the symbolic one (BDD
         nodes): past it the part is ``"over_limit"``, never a MemoryError.
+    max_seconds : float, optional
+        Each symbolic part's wall-time limit (:func:`~supervisor.symbolic.symbolic_supcon`):
+        past it the part is ``"over_limit"``.
     reversible : callable, optional
         ``reversible(plant indices, part's problem)``: the caller's promise, for a part
         without specs, that
         :func:`~supervisor.symbolic.symbolic_supcon`'s ``reversible`` holds (symbolic
         parts only).
+    witness : bool
+        For a part past its limit, search for a witness
+        (:func:`~supervisor.witness.find_witness`): found, the part is ``"nonempty"`` and
+        keeps it in ``Part.witness``.
 
     Returns
     -------
@@ -335,9 +355,11 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
     parts: list[Part] = []
     for plants, specs in problem.independent_parts():
         part = _synthesize_part(problem, tuple(plants), tuple(specs), engine, order,
-                                max_states, max_nodes, reversible)
+                                (max_states, max_nodes, max_seconds), reversible)
+        if part.status == "over_limit" and witness:
+            part = _witnessed(problem, part)
         parts.append(part)
-        if part.status != "ok":
+        if part.status in _UNANSWERED:
             break
     return ProductSupervisor(problem, parts)
 
@@ -356,9 +378,22 @@ def available_engine(engine: str, stacklevel: int = 2) -> str:
     return engine
 
 
+def _witnessed(problem: SynthesisProblem, part: Part) -> Part:
+    """``part`` (over its limit) as ``"nonempty"`` where a witness of it is found."""
+    started = time.perf_counter()
+    local = (problem.part(part.plants, part.specs)
+             if len(part.plants) < len(problem.plants) else problem)
+    found = find_witness(local)
+    if found is None:
+        return part
+    return replace(part, status="nonempty", witness=found,
+                   seconds=part.seconds + time.perf_counter() - started)
+
+
 def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
-                     specs: tuple[int, ...], engine: str, order, max_states, max_nodes,
+                     specs: tuple[int, ...], engine: str, order, limits,
                      reversible) -> Part:
+    max_states, max_nodes, max_seconds = limits
     started = time.perf_counter()
     local = problem.part(plants, specs) if len(plants) < len(problem.plants) else problem
     size = local.plant_states
@@ -369,6 +404,7 @@ def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
             chosen = (order(local) if callable(order) else
                       component_order(local.plants, local.specs, local.exclusions, order))
             sup: Any = symbolic_supcon(local, order=chosen, max_nodes=max_nodes,
+                                       max_seconds=max_seconds,
                                        reversible=bool(not specs and reversible is not None
                                                        and reversible(plants, local)))
         else:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import breadth_first_order
@@ -9,7 +11,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from supervisor.automaton import Automaton
 
 __all__ = ["accessible", "coaccessible", "trim", "reachable_mask", "group_by_key",
-           "concatenated_ranges", "shortest_accepted_string"]
+           "concatenated_ranges", "distance_to_marked", "shortest_accepted_string"]
 
 
 _LEVELS_IN_NUMPY = 512  # breadth-first levels searched with array operations before csgraph
@@ -208,3 +210,18 @@ def shortest_accepted_string(automaton: Automaton) -> list[str]:
         k = int(np.flatnonzero(automaton.dst[row] == v)[0])
         events.append(automaton.events[int(automaton.event[row][k])])
     return events
+
+
+def distance_to_marked(a: Automaton) -> np.ndarray:
+    """Each state's fewest transitions to a marked state of ``a`` alone (inf: none)."""
+    distance = np.full(a.n_states, math.inf)
+    layer = np.flatnonzero(a.marked)
+    distance[layer] = 0
+    steps = 0
+    while layer.size:
+        steps += 1
+        into = np.isin(a.dst, layer)
+        layer = np.unique(a.src[into])
+        layer = layer[distance[layer] == math.inf]
+        distance[layer] = steps
+    return distance

@@ -37,9 +37,10 @@ from supervisor.composition import union_alphabet
 from supervisor.errors import StateLimitError
 from supervisor.ordering import shared_event_order, state_codes
 from supervisor.problem import Exclusion, SynthesisProblem
+from supervisor.reachability import distance_to_marked
 
-__all__ = ["NodeLimitError", "SymbolicSupervisor", "count_assignments", "cudd_available",
-           "shared_event_order",
+__all__ = ["NodeLimitError", "SymbolicSupervisor", "TimeLimitError", "count_assignments",
+           "cudd_available", "shared_event_order",
            "require_cudd", "symbolic_reachable", "symbolic_supcon"]
 
 _INSTALL = ("symbolic synthesis needs the CUDD bindings of the dd package: "
@@ -58,6 +59,21 @@ class NodeLimitError(StateLimitError):
         self.where = where
         self.args = (f"symbolic supcon: the BDDs reached {reached:,} nodes "
                      f"({self.limit_text('max_nodes')}) while {where}",)
+
+
+class TimeLimitError(StateLimitError):
+    """The symbolic synthesis ran past ``max_seconds`` (the message says where).
+
+    A :class:`~supervisor.errors.StateLimitError` whose ``reached`` and ``max_states`` are
+    the BDD nodes held when it stopped."""
+
+    def __init__(self, seconds: float, max_seconds: float, nodes: int, where: str):
+        super().__init__("symbolic supcon", nodes, nodes, unit="BDD nodes")
+        self.seconds = seconds
+        self.max_seconds = max_seconds
+        self.where = where
+        self.args = (f"symbolic supcon: stopped after {seconds:.1f} s "
+                     f"(max_seconds={max_seconds:g}) at {nodes:,} BDD nodes while {where}",)
 
 
 def cudd_available() -> bool:
@@ -385,7 +401,7 @@ class SymbolicSupervisor:
 
     def _searched_string(self, max_expansions: int | None) -> list[str] | None:
         p = self._problem
-        distance = [_distance_to_marked(a) for a in self.components]
+        distance = [distance_to_marked(a) for a in self.components]
         share = max((len(ks) for ks in p.owners.values()), default=1)
         member: dict[tuple, bool] = {}
 
@@ -622,21 +638,6 @@ class SymbolicSupervisor:
         return events
 
 
-def _distance_to_marked(a: Automaton) -> np.ndarray:
-    """Each state's fewest transitions to a marked state of ``a`` alone (inf: none)."""
-    distance = np.full(a.n_states, math.inf)
-    layer = np.flatnonzero(a.marked)
-    distance[layer] = 0
-    steps = 0
-    while layer.size:
-        steps += 1
-        into = np.isin(a.dst, layer)
-        layer = np.unique(a.src[into])
-        layer = layer[distance[layer] == math.inf]
-        distance[layer] = steps
-    return distance
-
-
 def _moves_by_state(a: Automaton) -> list[list[tuple[str, int]]]:
     """Per state, its outgoing (event name, next state) pairs."""
     names = a.events
@@ -679,7 +680,8 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
                     order: Sequence[int] | None = None, reorder: bool = False,
                     exclusions: Sequence[Exclusion] = (),
                     max_nodes: int | None = None,
-                    reversible: bool = False) -> SymbolicSupervisor:
+                    reversible: bool = False,
+                    max_seconds: float | None = None) -> SymbolicSupervisor:
     """The supremal controllable nonblocking supervisor, computed on BDDs.
 
     The same inputs and the same result as :func:`~supervisor.synthesis.supcon` (whose
@@ -715,6 +717,9 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
         reachable set, or empty when it holds no marked state: found without the
         controllable and nonblocking fixpoint (its backward searches cost as much as the
         forward one, or more). A false promise gives a wrong supervisor.
+    max_seconds : float, optional
+        Stop with :class:`TimeLimitError` once the synthesis has run this long (checked
+        between BDD operations, so one long operation may overrun it).
 
     Returns
     -------
@@ -739,7 +744,7 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
         raise ValueError("reversible=True is a promise about the plant and its exclusions: "
                          "it takes no spec components")
     return _within_budget(problem, order, reorder, max_nodes,
-                          "reversible" if reversible else "supcon")
+                          "reversible" if reversible else "supcon", max_seconds)
 
 
 def symbolic_reachable(plant: Automaton | Sequence[Automaton],
@@ -773,7 +778,8 @@ def symbolic_reachable(plant: Automaton | Sequence[Automaton],
                           "reachable")
 
 
-def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal):
+def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal,
+                   max_seconds=None):
     """:func:`_synthesize` under the memory budget: running out of it (CUDD's cap, or
     Python's memory) is a :class:`NodeLimitError` that says where, never a MemoryError.
     ``goal``: ``"supcon"``, ``"reachable"`` or ``"reversible"`` (the reachable set is the
@@ -782,7 +788,8 @@ def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal):
     progress: dict = {"where": "encoding the components", "nodes": 0}
     with _out_of_memory_as_node_limit(memory, lambda: _nodes(progress),
                                       lambda: progress["where"]):
-        return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal)
+        return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal,
+                           max_seconds)
 
 
 @contextmanager
@@ -842,7 +849,7 @@ _CHECK_INTERVAL_S = 0.25
 
 
 def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
-                progress, goal="supcon") -> SymbolicSupervisor:
+                progress, goal="supcon", max_seconds=None) -> SymbolicSupervisor:
     started = time.perf_counter()
     cudd = require_cudd()
     plants, exclusions = list(source.plants), source.exclusions
@@ -868,6 +875,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         calls[0] += 1
         progress["where"] = where
         now = time.perf_counter()
+        if max_seconds is not None and now - started > max_seconds:
+            raise TimeLimitError(now - started, max_seconds, _live_nodes(bdd), where)
         if calls[0] % 16 and now - last[0] < _CHECK_INTERVAL_S:
             return
         last[0] = now

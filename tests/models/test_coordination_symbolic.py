@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from assignment.scenarios import fully_assigned
 from models import hex_focal_plane
 from models.coordination import coordination_supervisor, replay
+from models.plans import replay_plan
 from supervisor import language_equal, modular
 from tests.models.strategies import assigned_planes
 
@@ -91,8 +92,34 @@ def test_node_limit_is_over_limit_status():
     plane = hex_focal_plane(4)
     _, a = fully_assigned(plane, seed=1)
     result = coordination_supervisor(plane, a, resolution_deg=15, engine="symbolic",
-                                     max_nodes=50)
+                                     max_nodes=50, witness=False)
     assert result.status == "over_limit" and "max_nodes=50" in result.reason
+
+
+@settings(max_examples=25, deadline=None)
+@given(planes())
+def test_past_the_limit_a_witness_is_a_coordination_of_the_exact_supervisor(case):
+    """With a node limit every component passes, the witness search answers: its schedule
+    is accepted by every component's exact supervisor (so the plane's supervisor is not
+    empty), replays without a collision, and its plan too; it answers nothing where the
+    exact supervisor is empty."""
+    plane, a, resolution = case
+    exact = coordination_supervisor(plane, a, resolution_deg=resolution, engine="symbolic")
+    limited = coordination_supervisor(plane, a, resolution_deg=resolution, engine="symbolic",
+                                      max_nodes=1, pair_check=False)
+    event(limited.status)
+    if exact.status == "empty":
+        assert limited.status in ("empty", "over_limit")
+    if limited.status != "nonempty":
+        return
+    assert exact.status == "ok" and limited.states == 0 and "size is unknown" in limited.reason
+    witnessed = {c.positioners: c.witness for c in limited.components if c.witness}
+    for component in exact.components:
+        if component.positioners in witnessed:
+            assert component.supervisor.accepts(witnessed[component.positioners])
+    assert replay(plane, limited.schedule()).collisions == []
+    timed = limited.plan()
+    assert replay_plan(plane, timed, a.poses).collisions == []
 
 
 def test_unknown_engine_is_refused():

@@ -210,7 +210,8 @@ def test_summary_statistics_are_ordered_and_count_every_record(records):
     for row in rows:
         mine = [r for r in records if (r["population"], r["assigner"]) ==
                 (row["population"], row["assigner"])]
-        assert row["status_ok"] + row["status_empty"] + row["status_over_limit"] == len(mine)
+        assert (row["status_ok"] + row["status_empty"] + row["status_over_limit"]
+                + row["status_nonempty"]) == len(mine)
         ok = [r["states"] for r in mine if r["status"] == "ok"]
         if not ok:
             assert row["states_median"] is None
