@@ -196,3 +196,17 @@ def test_a_plant_marked_at_its_start_needs_no_move(a):
     found = find_witness(problem)
     if found == []:
         assert a.marked[a.init] and supcon(problem).n_states
+
+
+def test_a_product_is_nonempty_unless_another_part_is_empty_or_unanswered():
+    """Parts in order: a witnessed part leaves the product ``"nonempty"`` when the others
+    are ok, and an empty part after it makes the product empty."""
+    big = plane(3, n=4, density=0.1)
+    small = two_phase(9, np.random.default_rng(0), 2)           # 4 states, its own part
+    stuck = Automaton.from_transitions([(0, "go9_0", 1), (1, "arr9", 0)], 0, [], ["go9_0"],
+                                       uncontrollable=["arr9"])
+    for extra, status in ((small, "nonempty"), (stuck, "empty")):
+        problem = SynthesisProblem(big.plants + (extra,), big.specs, big.exclusions)
+        sup = synthesize(problem, max_states=small.n_states, witness=True)
+        assert [p.status for p in sup.parts] == ["nonempty", status.replace("nonempty", "ok")]
+        assert sup.status == status and sup.n_states == 0
