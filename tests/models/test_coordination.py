@@ -331,9 +331,18 @@ def test_colliding_target_poses_give_empty_with_the_reason():
 def test_over_the_state_limit_is_a_status_naming_the_component():
     xy0, xy1, resolution = CROSSING
     a = Assignment.from_pairs(WIDE, Targets([xy0, xy1]), [(0, 0), (1, 1)])
-    result = coordination_supervisor(WIDE, a, resolution_deg=resolution, max_states=10)
+    result = coordination_supervisor(WIDE, a, resolution_deg=resolution, max_states=10,
+                                     witness=False)
     assert result.status == "over_limit" and "component of positioners [0, 1]" in result.reason
     assert result.components[0].status == "over_limit"
+    # with the witness search (the default), the same limit answers "nonempty", and the
+    # witness is a schedule of the exact supervisor that replays clean
+    found = coordination_supervisor(WIDE, a, resolution_deg=resolution, max_states=10)
+    exact = coordination_supervisor(WIDE, a, resolution_deg=resolution)
+    assert (found.status, found.states, exact.status) == ("nonempty", 0, "ok")
+    assert "max_states=10" in found.reason and "size is unknown" in found.reason
+    assert exact.components[0].supervisor.accepts(found.schedule().events)
+    assert replay(WIDE, found.schedule()).collisions == []
 
 
 def test_unassigned_plane_has_the_one_state_supervisor():
