@@ -45,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from assignment.scenarios import fully_assigned  # noqa: E402
 from benchmarks.child import stages_in_child  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
-from models.coordination import coordination_supervisor  # noqa: E402
+from models.coordination import SUPERVISED, coordination_supervisor  # noqa: E402
 from models.hybrid import simulate  # noqa: E402
 from models.plans import replay_plan  # noqa: E402
 
@@ -55,11 +55,6 @@ path as a route more for the positioners of pairs that block on the default rout
 
 MAX_NODES = inspect.signature(coordination_supervisor).parameters["max_nodes"].default
 """The default of ``--max-nodes``: ``coordination_supervisor``'s own node limit."""
-
-
-SUPERVISED = ("ok", "nonempty")
-"""The statuses of a supervisor that exists: exactly counted, or past a limit with a
-complete coordination found (size unknown)."""
 
 
 def _case(n: int, seed: int, model: str, resolution: float, max_nodes: int,

@@ -33,7 +33,8 @@ from supervisor.problem import SynthesisProblem
 from supervisor.reachability import shortest_accepted_string
 
 __all__ = ["BlockingGroup", "ComponentResult", "CoordinationResult", "ENGINES",
-           "NEIGHBOURHOOD_CHECK_FROM", "ReplayReport", "Schedule", "coordination_supervisor",
+           "NEIGHBOURHOOD_CHECK_FROM", "ReplayReport", "SUPERVISED", "Schedule",
+           "coordination_supervisor",
            "replay"]
 
 
@@ -87,6 +88,11 @@ class Schedule:
     def __len__(self) -> int:
         return len(self.events)
 
+
+SUPERVISED = ("ok", "nonempty")
+"""The statuses of a supervisor that exists: counted exactly, or past a limit with a
+complete coordination found (its size unknown); :meth:`CoordinationResult.schedule` and
+:meth:`~CoordinationResult.plan` answer for both."""
 
 REDUCE_UP_TO = 5_000
 """Largest component supervisor :meth:`CoordinationResult.reduced_states` reduces (a
@@ -174,7 +180,7 @@ class CoordinationResult:
 
         Raises ValueError when the status is neither ``"ok"`` nor ``"nonempty"``.
         """
-        if self.status not in ("ok", "nonempty"):
+        if self.status not in SUPERVISED:
             raise ValueError(f"no schedule: the supervisor is {self.status} ({self.reason})")
         if self._schedule is None:
             events: list[str] = []
@@ -593,11 +599,11 @@ def _blocking_neighbourhoods(automata, pair_masks, obstacle_specs, engine: str, 
         star for star in previous._clear_groups
         if all(automata.get(k) is previous.automata.get(k) for k in star)}
     blocking = []
+    max_states = options["max_states"]
     for star in stars:
         members = set(star)
         if len(star) < 3 or any(members <= set(c) for c in clear):
             continue
-        max_states = options["max_states"]
         if engine == "explicit" and max_states is not None and math.prod(
                 automata[k].automaton.n_states for k in star) > max_states:
             continue

@@ -355,9 +355,7 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
     parts: list[Part] = []
     for plants, specs in problem.independent_parts():
         part = _synthesize_part(problem, tuple(plants), tuple(specs), engine, order,
-                                (max_states, max_nodes, max_seconds), reversible)
-        if part.status == "over_limit" and witness:
-            part = _witnessed(problem, part)
+                                (max_states, max_nodes, max_seconds), reversible, witness)
         parts.append(part)
         if part.status in _UNANSWERED:
             break
@@ -378,11 +376,10 @@ def available_engine(engine: str, stacklevel: int = 2) -> str:
     return engine
 
 
-def _witnessed(problem: SynthesisProblem, part: Part) -> Part:
-    """``part`` (over its limit) as ``"nonempty"`` where a witness of it is found."""
+def _witnessed(local: SynthesisProblem, part: Part) -> Part:
+    """``part`` (over its limit; ``local`` its problem) as ``"nonempty"`` where a witness
+    of it is found."""
     started = time.perf_counter()
-    local = (problem.part(part.plants, part.specs)
-             if len(part.plants) < len(problem.plants) else problem)
     found = find_witness(local)
     if found is None:
         return part
@@ -392,7 +389,7 @@ def _witnessed(problem: SynthesisProblem, part: Part) -> Part:
 
 def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
                      specs: tuple[int, ...], engine: str, order, limits,
-                     reversible) -> Part:
+                     reversible, witness: bool) -> Part:
     max_states, max_nodes, max_seconds = limits
     started = time.perf_counter()
     local = problem.part(plants, specs) if len(plants) < len(problem.plants) else problem
@@ -410,7 +407,8 @@ def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
         else:
             sup = supcon(local, max_states=max_states)
     except StateLimitError as error:
-        return Part(plants, specs, size, "over_limit", use, time.perf_counter() - started,
+        over = Part(plants, specs, size, "over_limit", use, time.perf_counter() - started,
                     error=error)
+        return _witnessed(local, over) if witness else over
     status = "ok" if sup.n_states else "empty"
     return Part(plants, specs, size, status, use, time.perf_counter() - started, sup)

@@ -18,7 +18,7 @@ import numpy as np
 from supervisor.automaton import Automaton
 from supervisor.determinization import silent_closure, tables
 from supervisor.errors import ModelError
-from supervisor.reachability import accessible, reachable_mask
+from supervisor.reachability import accessible, reachable_mask, unwound
 
 __all__ = ["OBSERVER_LANGUAGES", "is_observer", "observer_violation"]
 
@@ -159,10 +159,10 @@ def _looks(automaton: Automaton, keep: np.ndarray, closure):
     states the strings observed as ``P(s)`` lead to (breadth first, so ``s`` is short)."""
     start = closure({automaton.init})
     first = (automaton.init, start)
-    parent: dict[tuple[int, frozenset[int]], tuple | None] = {first: None}
+    parent: dict[tuple[int, frozenset[int]], tuple] = {first: (None, None)}
     queue = [first]
     for state, alike in queue:
-        yield state, alike, _unwound(parent, (state, alike))
+        yield state, alike, tuple(unwound(parent, (state, alike)))
         successors: dict[int, set[int]] = {}
         for q in alike:
             for k in range(automaton.offsets[q], automaton.offsets[q + 1]):
@@ -177,14 +177,6 @@ def _looks(automaton: Automaton, keep: np.ndarray, closure):
                 queue.append(nxt)
 
 
-def _unwound(parent, node) -> tuple[int, ...]:
-    events: list[int] = []
-    while parent[node] is not None:
-        node, e = parent[node]
-        events.append(e)
-    return tuple(reversed(events))
-
-
 def _incomplete(start, looks_alike, step, marked, completes, seen):
     """The high-level string (event indices) from ``(start, looks_alike)`` to a pair where
     the look-alikes hold a marked state and the states reached do not; ``None`` if there is
@@ -195,13 +187,13 @@ def _incomplete(start, looks_alike, step, marked, completes, seen):
     if first in seen:
         return None
     seen.add(first)
-    came: dict[tuple, tuple | None] = {first: None}
+    came: dict[tuple, tuple] = {first: (None, None)}
     stack = [first]
     while stack:
         pair = stack.pop()
         reached, alike = pair
         if _holds(alike, marked) and not _holds(reached, marked):
-            return _unwound(came, pair)
+            return tuple(unwound(came, pair))
         ours = step(reached)
         for e, target in step(alike).items():
             if target in completes:

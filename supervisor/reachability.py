@@ -11,7 +11,8 @@ from scipy.sparse.csgraph import breadth_first_order
 from supervisor.automaton import Automaton
 
 __all__ = ["accessible", "coaccessible", "trim", "reachable_mask", "group_by_key",
-           "concatenated_ranges", "distance_to_marked", "shortest_accepted_string"]
+           "concatenated_ranges", "distance_to_marked", "shortest_accepted_string",
+           "unwound"]
 
 
 _LEVELS_IN_NUMPY = 512  # breadth-first levels searched with array operations before csgraph
@@ -225,3 +226,14 @@ def distance_to_marked(a: Automaton) -> np.ndarray:
         layer = layer[distance[layer] == math.inf]
         distance[layer] = steps
     return distance
+
+
+def unwound(came: dict, state) -> list:
+    """The events of a search's path to ``state``: ``came`` maps each state reached to
+    ``(previous state, event)``, the start to ``(None, None)``."""
+    events = []
+    while came[state][0] is not None:
+        state, event = came[state]
+        events.append(event)
+    events.reverse()
+    return events

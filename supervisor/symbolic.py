@@ -37,7 +37,7 @@ from supervisor.composition import union_alphabet
 from supervisor.errors import StateLimitError
 from supervisor.ordering import shared_event_order, state_codes
 from supervisor.problem import Exclusion, SynthesisProblem
-from supervisor.reachability import distance_to_marked
+from supervisor.reachability import distance_to_marked, unwound
 
 __all__ = ["NodeLimitError", "SymbolicSupervisor", "TimeLimitError", "count_assignments",
            "cudd_available", "shared_event_order",
@@ -432,7 +432,7 @@ class SymbolicSupervisor:
             if depth > best[state]:
                 continue
             if bound(state) == 0 and all(a.marked[x] for a, x in zip(self.components, state)):
-                return _unwound(came, state)
+                return unwound(came, state)
             expansions += 1
             if max_expansions is not None and expansions > max_expansions:
                 return None
@@ -577,7 +577,7 @@ class SymbolicSupervisor:
                         continue
                     came[nxt] = (here, event)
                     if self._member(nxt, goal):
-                        return nxt, _unwound(came, nxt)
+                        return nxt, unwound(came, nxt)
                     following.append(nxt)
             layer = following
         return None
@@ -644,16 +644,6 @@ def _moves_by_state(a: Automaton) -> list[list[tuple[str, int]]]:
     return [[(names[e], int(d)) for e, d in zip(a.event[a.offsets[x]:a.offsets[x + 1]].tolist(),
                                                 a.dst[a.offsets[x]:a.offsets[x + 1]].tolist())]
             for x in range(a.n_states)]
-
-
-def _unwound(came: dict, state: tuple) -> list[str]:
-    """The events that led from the search's start to ``state``."""
-    events = []
-    while came[state][0] is not None:
-        state, event = came[state]
-        events.append(event)
-    events.reverse()
-    return events
 
 
 def _distinct_moves(a: Automaton, events: list[int]) -> bool:

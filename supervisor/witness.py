@@ -12,8 +12,9 @@ nonblocking sublanguage of the legal behaviour. A single string ``s`` is one whe
 Such a string is a *witness*: ``supcon(P, E) ⊇ {s}``, so the supervisor is non-empty and
 accepts ``s``. Where the exact supervisor is out of reach (past a state or node limit), a
 witness still answers whether one exists, and gives one behaviour of it; it says nothing
-of the supervisor's size. :func:`find_witness` searches for one, greedily, in the product;
-:func:`witness_failure` checks one, independently of the search.
+of the supervisor's size. :func:`find_witness` searches for one (components put in one at a
+time, then greedily in the product); :func:`witness_failure` checks one, independently of
+the search.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 
 from supervisor.automaton import Automaton
 from supervisor.problem import SynthesisProblem
-from supervisor.reachability import distance_to_marked
+from supervisor.reachability import distance_to_marked, unwound
 
 __all__ = ["WITNESS_EXPANSIONS", "WITNESS_RESTARTS", "find_witness", "witness_failure"]
 
@@ -57,11 +58,15 @@ class _Product:
             for e in a.events:
                 owners.setdefault(e, []).append(k)
         self.owners = owners
-        self.partners: list[list[tuple[int, list[frozenset]]]] = [[] for _ in problem.plants]
+        # per plant k and exclusion partner l: the excluded pairs as a boolean table over
+        # their states (the exclusions of one pair joined), and per state of k as a set
+        self.tables: list[dict[int, np.ndarray]] = [{} for _ in problem.plants]
         for k, l, forbidden in problem.exclusions:
             table = np.asarray(forbidden, dtype=bool)
-            self.partners[k].append((l, _rows(table)))
-            self.partners[l].append((k, _rows(table.T)))
+            for one, other, t in ((k, l, table), (l, k, table.T)):
+                own = self.tables[one]
+                own[other] = own[other] | t if other in own else t
+        self.partners = [[(l, _rows(t)) for l, t in own.items()] for own in self.tables]
 
     def excluded(self, state: tuple, changed: Sequence[int]) -> bool:
         """Whether a plant component of ``changed`` is in an excluded pair in ``state``."""
@@ -180,7 +185,7 @@ def _greedy(product: _Product, problem: SynthesisProblem, init: tuple,
     def remaining(state: tuple) -> float:
         return sum(d[q] for d, q in zip(distances, state))
 
-    came: dict[tuple, tuple | None] = {init: None}
+    came: dict[tuple, tuple] = {init: (None, None)}
     if product.finished(init):
         return []
     order = itertools.count()
@@ -194,7 +199,7 @@ def _greedy(product: _Product, problem: SynthesisProblem, init: tuple,
                 continue
             came[nxt] = (state, event)
             if product.finished(nxt):
-                return _unwound(came, nxt)
+                return unwound(came, nxt)
             left = remaining(nxt)
             if left < math.inf:
                 heapq.heappush(frontier, (left, -next(order), nxt))
@@ -322,16 +327,7 @@ class _Prioritized:
         self.units: dict[tuple[int, ...], _Unit | None] = {}
         self.at_home = True            # the groups not yet put in stand at home (or: absent)
         self.placed: list[tuple[int, ...]] = []
-        self.tables: list[dict[int, np.ndarray]] = []
-        for k, partners in enumerate(product.partners):
-            size = product.components[k].n_states
-            own: dict[int, np.ndarray] = {}
-            for l, rows in partners:
-                table = own.setdefault(l, np.zeros((size, product.components[l].n_states),
-                                                   dtype=bool))
-                for q, row in enumerate(rows):
-                    table[q, list(row)] = True
-            self.tables.append(own)
+        self.tables = product.tables
 
     def unit(self, members: tuple[int, ...]) -> _Unit | None:
         if members not in self.units:
@@ -500,15 +496,6 @@ def _woven(members: tuple[int, ...], steps: list, unit: _Unit, parents: list[dic
         if p < len(steps):
             woven.append(steps[p])
     return woven
-
-
-def _unwound(came: dict, state: tuple) -> list[str]:
-    events = []
-    while came[state] is not None:
-        state, event = came[state]
-        events.append(event)
-    events.reverse()
-    return events
 
 
 def witness_failure(problem: SynthesisProblem, events: Sequence[str]) -> str | None:
