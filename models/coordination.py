@@ -258,7 +258,7 @@ def coordination_supervisor(focal_plane: FocalPlane, assignment, resolution_deg:
         For a component past a limit, search for one complete coordination
         (:func:`~supervisor.witness.find_witness`, positioners put in one at a time between
         the moves of those already placed): found and checked, the component is
-        "nonempty" (docs/coordination.md).
+        "nonempty" (docs/coordination.md). The search has ``max_seconds`` of its own.
     pair_check : bool
         First synthesize the supervisor of every conflicting pair alone (explicitly, a few
         hundred states each): if one is empty, so is the whole plane's (the plane's

@@ -320,7 +320,8 @@ def synthesize(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
     witness : bool
         For a part past its limit, search for a witness
         (:func:`~supervisor.witness.find_witness`): found, the part is ``"nonempty"`` and
-        keeps it in ``Part.witness``.
+        keeps it in ``Part.witness``. The search has ``max_seconds`` of its own, and stays
+        within the memory budget.
 
     Returns
     -------
@@ -376,11 +377,11 @@ def available_engine(engine: str, stacklevel: int = 2) -> str:
     return engine
 
 
-def _witnessed(local: SynthesisProblem, part: Part) -> Part:
+def _witnessed(local: SynthesisProblem, part: Part, max_seconds: float | None) -> Part:
     """``part`` (over its limit; ``local`` its problem) as ``"nonempty"`` where a witness
-    of it is found."""
+    of it is found within ``max_seconds``."""
     started = time.perf_counter()
-    found = find_witness(local)
+    found = find_witness(local, max_seconds=max_seconds)
     if found is None:
         return part
     return replace(part, status="nonempty", witness=found,
@@ -409,6 +410,6 @@ def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
     except StateLimitError as error:
         over = Part(plants, specs, size, "over_limit", use, time.perf_counter() - started,
                     error=error)
-        return _witnessed(local, over) if witness else over
+        return _witnessed(local, over, max_seconds) if witness else over
     status = "ok" if sup.n_states else "empty"
     return Part(plants, specs, size, status, use, time.perf_counter() - started, sup)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import time
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -29,10 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from supervisor.automaton import Automaton
+from supervisor.budget import memory_budget
 from supervisor.problem import SynthesisProblem
 from supervisor.reachability import distance_to_marked, unwound
 
-__all__ = ["WITNESS_EXPANSIONS", "WITNESS_RESTARTS", "find_witness", "witness_failure"]
+__all__ = ["STORED_ENTRY_BYTES", "STORED_STATE_BYTES", "WITNESS_EXPANSIONS", "WITNESS_RESTARTS",
+           "find_witness", "witness_failure"]
 
 WITNESS_EXPANSIONS = 200_000
 """The default number of product states :func:`find_witness` expands before it gives up."""
@@ -40,6 +43,27 @@ WITNESS_EXPANSIONS = 200_000
 WITNESS_RESTARTS = 3
 """Per plant component, the times the prioritized search of :func:`find_witness` may
 restart with that component first."""
+
+STORED_STATE_BYTES = 8
+"""Bytes per component of a product state the greedy search stores (a tuple's slot)."""
+
+STORED_ENTRY_BYTES = 320
+"""Bytes per stored product state besides its components: the tuple, the dictionary
+entry, the way back and the queue entry (measured with ``tracemalloc``)."""
+
+
+_CLOCK_EVERY = 256
+"""The greedy search looks at the clock every this many expansions."""
+
+
+class _Clock:
+    """The time limit of one witness search (``None``: none)."""
+
+    def __init__(self, max_seconds: float | None):
+        self.stop = None if max_seconds is None else time.perf_counter() + max_seconds
+
+    def over(self) -> bool:
+        return self.stop is not None and time.perf_counter() > self.stop
 
 
 class _Product:
@@ -141,11 +165,14 @@ def _rows(table: np.ndarray) -> list[frozenset]:
     return [frozenset(np.flatnonzero(row).tolist()) for row in table]
 
 
-def find_witness(problem: SynthesisProblem, max_expansions: int | None = WITNESS_EXPANSIONS
-                 ) -> list[str] | None:
+def find_witness(problem: SynthesisProblem, max_expansions: int | None = WITNESS_EXPANSIONS,
+                 max_seconds: float | None = None) -> list[str] | None:
     """A witness of ``problem`` (see the module), or None when neither search finds one
     (None too when none exists: neither search is exhaustive, so None does not mean that
-    the supervisor is empty).
+    the supervisor is empty). Both searches together stop after ``max_seconds``, and the
+    greedy one before the states it stores would pass the memory budget
+    (:func:`~supervisor.budget.memory_budget`, at :data:`STORED_STATE_BYTES` per component
+    and :data:`STORED_ENTRY_BYTES` per state); a search stopped finds nothing.
 
     1. *Prioritized* (where every event belongs to one plant component, with the specs
        over its events alone): the components are put into the string one at a time, each
@@ -172,15 +199,18 @@ def find_witness(problem: SynthesisProblem, max_expansions: int | None = WITNESS
     if min(init) < 0 or product.excluded(init, range(product.n_plants)):
         return None
     attached = _attached(product)
-    found = _Prioritized(product, attached).search() if attached is not None else None
-    if found is None:
-        found = _greedy(product, problem, init, max_expansions)
+    clock = _Clock(max_seconds)
+    found = (_Prioritized(product, attached, clock).search() if attached is not None
+             else None)
+    if found is None and not clock.over():
+        found = _greedy(product, problem, init, max_expansions, clock)
     return found
 
 
 def _greedy(product: _Product, problem: SynthesisProblem, init: tuple,
-            max_expansions: int | None) -> list[str] | None:
+            max_expansions: int | None, clock: _Clock) -> list[str] | None:
     distances = [distance_to_marked(a).tolist() for a in problem.plants]
+    max_stored = memory_budget() // (STORED_STATE_BYTES * len(init) + STORED_ENTRY_BYTES)
 
     def remaining(state: tuple) -> float:
         return sum(d[q] for d, q in zip(distances, state))
@@ -192,6 +222,8 @@ def _greedy(product: _Product, problem: SynthesisProblem, init: tuple,
     frontier = [(remaining(init), 0, init)]
     expansions = 0
     while frontier and (max_expansions is None or expansions < max_expansions):
+        if len(came) > max_stored or (expansions % _CLOCK_EVERY == 0 and clock.over()):
+            return None
         _, _, state = heapq.heappop(frontier)
         expansions += 1
         for event, nxt in product.continuations(state) or ():
@@ -321,8 +353,9 @@ _UNIT_STATES = 200_000
 class _Prioritized:
     """The prioritized search of :func:`find_witness`."""
 
-    def __init__(self, product: _Product, attached: list[list[int]]):
+    def __init__(self, product: _Product, attached: list[list[int]], clock: _Clock):
         self.product = product
+        self.clock = clock
         self.attached = attached
         self.units: dict[tuple[int, ...], _Unit | None] = {}
         self.at_home = True            # the groups not yet put in stand at home (or: absent)
@@ -351,7 +384,7 @@ class _Prioritized:
         for at_home in (True, False):
             self.at_home = at_home
             found = self.prioritized()
-            if found is not None:
+            if found is not None or self.clock.over():
                 return found
         return None
 
@@ -363,6 +396,8 @@ class _Prioritized:
             x, failed = 0, None
             self.placed = order[:0]
             while x < len(order):
+                if self.clock.over():
+                    return None
                 inserted = self.insert(order[x], steps)
                 if inserted is None:
                     inserted = self.merged(order, x, steps)
@@ -387,7 +422,7 @@ class _Prioritized:
         group = order[x]
         near = {l for k in group for l in self.tables[k]}
         for other in order[x + 1:]:
-            if near.isdisjoint(other):
+            if near.isdisjoint(other) or self.clock.over():
                 continue
             both = tuple(sorted(group + other))
             inserted = self.insert(both, steps)

@@ -8,10 +8,11 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from supervisor import Automaton, supcon
+from supervisor.budget import set_memory_budget
 from supervisor.modular import synthesize
 from supervisor.problem import SynthesisProblem
 from supervisor.symbolic import TimeLimitError, cudd_available, symbolic_supcon
-from supervisor.witness import find_witness, witness_failure
+from supervisor.witness import STORED_ENTRY_BYTES, STORED_STATE_BYTES, find_witness, witness_failure
 from tests.supervisor.peer import faudes, lift, to_faudes
 from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy
 
@@ -185,8 +186,35 @@ def test_a_symbolic_synthesis_stops_at_its_time_limit():
     with pytest.raises(TimeLimitError, match="max_seconds=0"):
         symbolic_supcon(problem, max_seconds=0.0)
     assert symbolic_supcon(problem, max_seconds=60.0).n_states == supcon(problem).n_states
+    # the witness search after it has no time either
     sup = synthesize(problem, engine="symbolic", max_seconds=0.0, witness=True)
-    assert sup.status == "nonempty" and "max_seconds" in str(sup.parts[0].error)
+    assert sup.status == "over_limit" and "max_seconds" in str(sup.parts[0].error)
+
+
+def test_the_witness_search_stops_at_its_time_limit():
+    problem = plane(3, n=4, density=0.1)
+    assert find_witness(problem) is not None
+    assert find_witness(problem, max_seconds=0.0) is None
+    assert find_witness(problem, max_seconds=60.0) == find_witness(problem)
+
+
+def test_the_greedy_search_stays_within_the_memory_budget():
+    """Two plants that share an event (the greedy search alone): with a budget of two
+    stored states it stops and finds nothing."""
+    def machine(own):
+        return Automaton.from_transitions([(0, own, 1), (1, "sync", 2)], 0, [2],
+                                          controllable=[own, "sync"])
+    problem = SynthesisProblem((machine("a"), machine("b")))
+    found = find_witness(problem)
+    assert found is not None and witness_failure(problem, found) is None
+    entry = STORED_STATE_BYTES * 2 + STORED_ENTRY_BYTES
+    try:
+        set_memory_budget(2 * entry)
+        assert find_witness(problem) is None
+        set_memory_budget(4 * entry)
+        assert find_witness(problem) is not None
+    finally:
+        set_memory_budget(None)
 
 
 @settings(max_examples=30, deadline=None)
