@@ -17,7 +17,8 @@ concurrent plan (``result.plan()``, in the same child within the same budget): d
 the longest solo move (the lower bound), their ratio, the sequential duration and the
 collisions of its continuous replay.
 Beside them, the reverse hybrid planner on the same plane: how many it brings to their
-targets and its plan length.
+targets and its plan length. Each row also records ``reference_s``, the machine's speed
+just before the case (:mod:`benchmarks.calibration`), and the summary gives its median.
 
 Run: ``python benchmarks/bench_routes.py --sizes 7 --seeds 20 --budget 60`` (about 15
 minutes here, with another benchmark on the second core) or ``--sizes 19 --seeds 5 --budget
@@ -43,6 +44,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from assignment.scenarios import fully_assigned  # noqa: E402
+from benchmarks.calibration import reference_seconds  # noqa: E402
 from benchmarks.child import stages_in_child  # noqa: E402
 from models import hex_focal_plane  # noqa: E402
 from models.coordination import SUPERVISED, coordination_supervisor  # noqa: E402
@@ -187,7 +189,7 @@ def main(argv=None) -> int:
                 if r is None or r["status"] in args.rerun:
                     r = _saved(args.jsonl, dict(
                         n=n, seed=seed, model=model, max_nodes=args.max_nodes,
-                        max_seconds=args.max_seconds,
+                        max_seconds=args.max_seconds, reference_s=reference_seconds(),
                         **run_case(n, seed, model, args.resolution, args.budget,
                                    args.max_nodes, args.max_seconds)))
                 rows.append(dict(r, hybrid_complete=h["converged"] == h["assigned"]))
@@ -224,6 +226,12 @@ def main(argv=None) -> int:
                          f"{f'{min(peaks):.0f}–{max(peaks):.0f}' if peaks else '—'} | {ratio} | "
                          f"{sum(r['status'] in SUPERVISED for r in complete)} of "
                          f"{len(complete)} |")
+    references = [r["reference_s"] for r in rows if "reference_s" in r]
+    if references:
+        lines += ["", f"Machine speed (benchmarks.calibration, the reference case's seconds "
+                      f"before each case): median {statistics.median(references):.2f} s, "
+                      f"{min(references):.2f}–{max(references):.2f} s, {len(references)} of "
+                      f"{len(rows)} rows"]
     lines.append("")
     lines.append("Reverse hybrid planner on the same planes: "
                  + "; ".join(_hybrid_summary([h for h in hybrid if h["n"] == n], n)

@@ -817,25 +817,6 @@ def _live_nodes(bdd) -> int:
 _NODE_BYTES = 40
 """CUDD's bytes per node (a 32-byte node and its share of the unique table)."""
 
-_CUDD_NODE_BYTES = 32
-_CUDD_LOOSE_FRACTION = 5
-"""CUDD sizes its tables from the manager's memory estimate: its unique table grows
-without collecting garbage up to ``estimate / _CUDD_NODE_BYTES / _CUDD_LOOSE_FRACTION``
-nodes (``sizeof(DdNode)`` and ``DD_MAX_LOOSE_FRACTION`` in CUDD 3). dd's default estimate,
-1 GiB, stops that at 6.7 M nodes; :func:`_manager` asks for ``max_nodes`` (docs/symbolic.md)."""
-
-
-def _manager(cudd, max_nodes: int | None, memory: int):
-    """A CUDD manager capped at ``memory`` bytes, its unique table allowed to grow loosely
-    up to ``max_nodes`` nodes (dd's default where there is no node limit)."""
-    if max_nodes is None:
-        bdd = cudd.BDD()
-    else:
-        bdd = cudd.BDD(memory_estimate=min(memory, max(
-            max_nodes * _CUDD_NODE_BYTES * _CUDD_LOOSE_FRACTION, cudd.DEFAULT_MEMORY)))
-    bdd.configure(reordering=False, max_memory=memory)
-    return bdd
-
 _CLOSE_FROM_GROUPS = 12
 _CLOSE_UP_TO_BITS = 10
 _CLOSURE_GROWTH = 8
@@ -870,7 +851,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
     if sorted(order) != list(range(len(components))):
         raise ValueError(f"order must list each of the {len(components)} components once, "
                          f"got {order}")
-    bdd = _manager(cudd, max_nodes, memory)
+    bdd = cudd.BDD()
+    bdd.configure(reordering=False, max_memory=memory)
     enc = _Encoding(bdd, components, order, state_codes(components, exclusions))
 
     calls = [0]
