@@ -166,7 +166,8 @@ def main(argv=None) -> int:
                         help="append each finished case here, and skip the cases it holds "
                              "(a run that stopped resumes)")
     parser.add_argument("--rerun", nargs="+", default=[], metavar="STATUS",
-                        choices=("empty", "timeout", "over_limit", "failed", "nonempty"),
+                        choices=("ok", "empty", "timeout", "over_limit", "failed",
+                                 "nonempty"),
                         help="run again the cases --jsonl holds with one of these statuses "
                              "(the new row is appended and replaces the old)")
     args = parser.parse_args(argv)
