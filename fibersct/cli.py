@@ -48,14 +48,21 @@ PAPER_POPULATIONS = {"states": (7, 19, 37), "hybrid": (7, 37, 116, 487)}
 
 
 def _synth(args: argparse.Namespace) -> int:
+    if args.witness and (args.output or args.minimize):
+        print("fibersct synth: error: --witness cannot be combined with --output or "
+              "--minimize (past a limit the supervisor is not built)", file=sys.stderr)
+        return 2
     plants = [supervisor.read_gen(p) for p in [args.plant, *args.extra_plant]]
     specs = [supervisor.read_gen(s) for s in [args.spec, *args.extra_spec]]
     started = time.perf_counter()
     result = synthesize(plants, specs, engine=args.engine, max_states=args.max_states,
-                        max_nodes=args.max_nodes)
+                        max_nodes=args.max_nodes, max_seconds=args.max_seconds,
+                        witness=args.witness)
+    seconds = time.perf_counter() - started
+    if result.status == "nonempty":
+        return _print_row(_witnessed_row(args, result, seconds), args.format)
     if result.error is not None:
         raise result.error
-    seconds = time.perf_counter() - started
     states, transitions = result.n_states, result.n_transitions
     nodes = result.n_nodes if args.engine == "symbolic" else None
     needs_explicit = (args.engine == "explicit" or args.output or args.minimize
@@ -81,7 +88,26 @@ def _synth(args: argparse.Namespace) -> int:
     if args.output and sup is not None:
         supervisor.write_gen(sup.renamed("supervisor"), args.output)
         row["output"] = str(args.output)
-    if args.format == "json":
+    return _print_row(row, args.format)
+
+
+def _witnessed_row(args: argparse.Namespace, result, seconds: float) -> dict:
+    """The row of a supervisor past a limit that a witness proved non-empty: no count, no
+    file; the limit met and the witness (every part's, in turn)."""
+    return {
+        "plant": [str(p) for p in [args.plant, *args.extra_plant]],
+        "spec": [str(s) for s in [args.spec, *args.extra_spec]],
+        "engine": args.engine,
+        "states": "unknown (past a limit)",
+        "empty": False,
+        "limit": str(result.error),
+        "witness": [e for part in result.parts for e in (part.witness or [])],
+        "seconds": round(seconds, 6),
+    }
+
+
+def _print_row(row: dict, format: str) -> int:
+    if format == "json":
         print(json.dumps(row))
     else:
         width = max(len(k) for k in row)
@@ -479,6 +505,13 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--max-nodes", type=_positive_int, default=None, metavar="N",
                        help="symbolic engine: stop with an error past this many BDD nodes "
                             "(default: what the memory budget holds)")
+    synth.add_argument("--max-seconds", type=_positive_float, default=None, metavar="S",
+                       help="symbolic engine: stop with an error after this many seconds "
+                            "(default: none)")
+    synth.add_argument("--witness", action="store_true",
+                       help="past a limit, search for one string every supervisor accepts "
+                            "(a witness): found, the supervisor is reported not empty, its "
+                            "size unknown")
     _add_memory_option(synth)
     synth.add_argument("--engine", choices=["explicit", "symbolic"], default="explicit",
                        help="explicit state lists (default) or symbolic BDDs (dd.cudd)")

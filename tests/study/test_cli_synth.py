@@ -62,3 +62,24 @@ def test_synth_symbolic_engine_gives_the_explicit_supervisor(tmp_path, capsys):
     assert main([*args, "-o", str(tmp_path / "exp.gen")]) == 0
     from supervisor import language_equal
     assert language_equal(read_gen(tmp_path / "sym.gen"), read_gen(tmp_path / "exp.gen"))
+
+
+def test_synth_past_its_limit_reports_a_witness(capsys):
+    """With --witness, a transfer line past --max-states is reported not empty, with one
+    string the exact supervisor accepts; without it, the limit is an error (status 2)."""
+    from supervisor import supcon
+
+    files = [EXAMPLES / f"transfer_line_{name}.gen" for name in ("M1", "E1", "M2", "M3", "E2")]
+    args = ["synth", str(files[0]), str(files[1]), "--plant", str(files[2]),
+            "--plant", str(files[3]), "--spec", str(files[4]), "--max-states", "10"]
+    assert main(args) == 2
+    assert "max_states=10" in capsys.readouterr().err
+    assert main([*args, "--witness", "--format", "json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert not row["empty"] and "max_states=10" in row["limit"]
+    exact = supcon([read_gen(f) for f in (files[0], files[2], files[3])],
+                   [read_gen(f) for f in (files[1], files[4])])
+    # (the line starts marked, so the empty string is a witness)
+    assert isinstance(row["witness"], list) and exact.accepts(row["witness"])
+    assert main([*args, "--witness", "--minimize"]) == 2
+    assert "--witness cannot be combined" in capsys.readouterr().err
