@@ -52,8 +52,9 @@ def _synth(args: argparse.Namespace) -> int:
         print("fibersct synth: error: --witness cannot be combined with --output or "
               "--minimize (past a limit the supervisor is not built)", file=sys.stderr)
         return 2
-    plants = [supervisor.read_gen(p) for p in [args.plant, *args.extra_plant]]
-    specs = [supervisor.read_gen(s) for s in [args.spec, *args.extra_spec]]
+    plant_files, spec_files = _synth_files(args)
+    plants = [supervisor.read_gen(p) for p in plant_files]
+    specs = [supervisor.read_gen(s) for s in spec_files]
     started = time.perf_counter()
     result = synthesize(plants, specs, engine=args.engine, max_states=args.max_states,
                         max_nodes=args.max_nodes, max_seconds=args.max_seconds,
@@ -72,8 +73,8 @@ def _synth(args: argparse.Namespace) -> int:
         sup = supervisor.minimize(sup)
         states, transitions = sup.n_states, sup.n_transitions
     row = {
-        "plant": [str(p) for p in [args.plant, *args.extra_plant]],
-        "spec": [str(s) for s in [args.spec, *args.extra_spec]],
+        "plant": [str(p) for p in plant_files],
+        "spec": [str(s) for s in spec_files],
         "engine": args.engine,
         "states": states,
         "transitions": transitions,
@@ -91,12 +92,18 @@ def _synth(args: argparse.Namespace) -> int:
     return _print_row(row, args.format)
 
 
+def _synth_files(args: argparse.Namespace) -> tuple[list[str], list[str]]:
+    """The plant files and the spec files given to ``synth``, in order."""
+    return [args.plant, *args.extra_plant], [args.spec, *args.extra_spec]
+
+
 def _witnessed_row(args: argparse.Namespace, result, seconds: float) -> dict:
     """The row of a supervisor past a limit that a witness proved non-empty: no count, no
     file; the limit met and the witness (every part's, in turn)."""
+    plant_files, spec_files = _synth_files(args)
     return {
-        "plant": [str(p) for p in [args.plant, *args.extra_plant]],
-        "spec": [str(s) for s in [args.spec, *args.extra_spec]],
+        "plant": [str(p) for p in plant_files],
+        "spec": [str(s) for s in spec_files],
         "engine": args.engine,
         "states": "unknown (past a limit)",
         "empty": False,

@@ -422,7 +422,9 @@ class _Prioritized:
         group = order[x]
         near = {l for k in group for l in self.tables[k]}
         for other in order[x + 1:]:
-            if near.isdisjoint(other) or self.clock.over():
+            if self.clock.over():
+                return None
+            if near.isdisjoint(other):
                 continue
             both = tuple(sorted(group + other))
             inserted = self.insert(both, steps)
