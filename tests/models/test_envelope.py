@@ -28,6 +28,7 @@ from models.geometry import (
     segments_clearance,
     to_instrument,
 )
+from tests.models.slopes import matches_a_slope
 
 angles = st.floats(-180.0, 180.0)
 betas = st.floats(*MOONS.beta_limits_deg)
@@ -87,22 +88,7 @@ def test_zone_gradient_matches_finite_differences(a, b, c, d, r, t):
                                                              + x * step, other, (c, d))),
                             (grad_b[k], lambda x: clearance(MOONS, [0, 0], (a, b), other,
                                                              np.array([c, d]) + x * step))):
-            assert _matches_a_slope(grad, moved, float(gap))
-
-
-def _matches_a_slope(grad: float, f, at: float) -> bool:
-    """Whether ``grad`` is the central difference of ``f`` at 0 (a smooth point) or lies
-    between its one-sided differences (a kink). At a tie of closest features (two arm
-    pairs, or two parallel zone edges whose closest points form a segment) the clearance
-    is a minimum of smooth distances; its generalized gradient is then any convex
-    combination of theirs, so a slope between the two one-sided ones. At a smooth point
-    the one-sided differences agree and the interval is a point."""
-    h, h_side, tol = 1e-4, 1e-6, 1e-4
-    central = float(f(h) - f(-h)) / (2 * h)
-    forward = (float(f(h_side)) - at) / h_side
-    backward = (at - float(f(-h_side))) / h_side
-    low, high = min(forward, backward) - tol, max(forward, backward) + tol
-    return abs(grad - central) < tol or low <= grad <= high
+            assert matches_a_slope(grad, moved, float(gap))
 
 
 @settings(max_examples=200, deadline=None)

@@ -24,6 +24,7 @@ from models.geometry import (
     reachable,
     segment_distance,
 )
+from tests.models.slopes import matches_a_slope
 
 coordinate = st.floats(-100, 100, allow_nan=False)
 alpha = st.floats(-179.0, 179.0)
@@ -180,16 +181,15 @@ def test_clearance_gradient_matches_central_differences(dx, dy, a1, b1, a2, b2):
     assert gap == pytest.approx(float(clearance(PAPER, [0, 0], pose_a, center_b, pose_b)))
     if gap <= 0:
         return  # arms touching or overlapping: the closest points are not unique
-    eps = 1e-5
+    # a smooth point matches the central difference; a tie of closest arm pairs (a kink)
+    # has a slope between the one-sided ones
     for k in range(2):
         step = np.zeros(2)
-        step[k] = eps
-        da = (clearance(PAPER, [0, 0], pose_a + step, center_b, pose_b)
-              - clearance(PAPER, [0, 0], pose_a - step, center_b, pose_b)) / (2 * eps)
-        db = (clearance(PAPER, [0, 0], pose_a, center_b, pose_b + step)
-              - clearance(PAPER, [0, 0], pose_a, center_b, pose_b - step)) / (2 * eps)
-        assert grad_a[k] == pytest.approx(da, abs=1e-4)
-        assert grad_b[k] == pytest.approx(db, abs=1e-4)
+        step[k] = 1.0
+        assert matches_a_slope(grad_a[k], lambda x: clearance(
+            PAPER, [0, 0], pose_a + x * step, center_b, pose_b), float(gap))
+        assert matches_a_slope(grad_b[k], lambda x: clearance(
+            PAPER, [0, 0], pose_a, center_b, pose_b + x * step), float(gap))
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
