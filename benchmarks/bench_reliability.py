@@ -151,11 +151,12 @@ def limits(scratch: Path) -> list[str]:
 
 
 def interrupts(scratch: Path, runs: int) -> list[str]:
-    lines = ["| backend | signal | runs | seconds to exit: median | max | processes left "
-             "| tracebacks | records kept |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| backend | signal | runs | exit status as expected | seconds to exit: median "
+             "| max | processes left | tracebacks | records kept |",
+             "|---|---|---|---|---|---|---|---|---|"]
     plans = [("--jobs 2", ["--jobs", "2"], signal.SIGINT, runs),
              ("--jobs 2", ["--jobs", "2"], signal.SIGTERM, runs),
-             ("--jobs 1", ["--jobs", "1"], signal.SIGINT, max(3, runs // 3)),
+             ("--jobs 1", ["--jobs", "1"], signal.SIGINT, runs),
              ("--jobs 2", ["--jobs", "2"], signal.SIGKILL, max(3, runs // 3))]
     address, cluster = _dask_cluster()
     if address:
@@ -165,9 +166,12 @@ def interrupts(scratch: Path, runs: int) -> list[str]:
                             after_records=2) for r in range(count)]
         latencies = [s.latency_s if signum != signal.SIGKILL else s.settled_s for s in stops]
         kept = all(s.records_after >= s.records_before for s in stops)
+        status = -signum if signum == signal.SIGKILL else 128 + signum
+        expected = sum(s.returncode == status for s in stops)
         name = signal.Signals(signum).name + (" (workers gone)" if signum == signal.SIGKILL
                                               else "")
-        row = (f"| {backend} | {name} | {count} | {statistics.median(latencies):.2f} | "
+        row = (f"| {backend} | {name} | {count} | {expected} ({status}) | "
+               f"{statistics.median(latencies):.2f} | "
                f"{max(latencies):.2f} | {sum(s.orphans for s in stops)} | "
                f"{sum('Traceback' in s.stderr for s in stops)} | {'all' if kept else 'no'} |")
         print(row)

@@ -13,7 +13,7 @@ With workers, a signal does not raise where it lands (an exception inside the ex
 locks can leave them held, and the exit then hangs): :func:`stopping_on_signals` records it,
 and the loop that collects the results, waking every :data:`POLL_S`, raises
 :class:`Interrupted` in its own code. In this process (``jobs=1``) the signal raises at once,
-as Ctrl-C does in Python.
+as Ctrl-C does in Python, and an error that follows a signal is reported as the stop.
 """
 
 from __future__ import annotations
@@ -62,9 +62,10 @@ class Interrupted(KeyboardInterrupt):
 class _StopRequest(threading.Event):
     signum: int = signal.SIGINT
 
-    def check(self) -> None:
+    def check(self, cause: BaseException | None = None) -> None:
+        """Raise :class:`Interrupted` if a stop was asked (from ``cause``, when given)."""
         if self.is_set():
-            raise Interrupted(self.signum)
+            raise Interrupted(self.signum) from cause
 
 
 @contextmanager
@@ -123,9 +124,21 @@ def run_tasks(study, tasks: Iterable[Task], on_record: Callable[[dict], None], *
     elif jobs <= 1:
         for task in tasks:
             stop.check()
-            on_record(study.run(task))
+            on_record(_run_here(study, task, stop))
     else:
         _run_pool(study, tasks, on_record, jobs, stop)
+
+
+def _run_here(study, task: Task, stop: _StopRequest) -> dict:
+    """``study.run(task)`` in this process, where a signal raises :class:`Interrupted`
+    wherever it lands. A library can turn that into an error of its own (numpy raises a
+    TypeError when it lands inside a comparison of structured arrays), so once a stop was
+    asked, any error is the stop."""
+    try:
+        return study.run(task)
+    except Exception as error:
+        stop.check(cause=error)
+        raise
 
 
 def _run_pool(study, tasks, on_record, jobs, stop):
