@@ -121,12 +121,14 @@ def limits(scratch: Path) -> list[str]:
          ["synth", "m0.gen", "b0.gen", *line, *buffers, "--max-states", "100000000"]),
         ("explicit, --max-memory 1G: the same line",
          ["synth", "m0.gen", "b0.gen", *line, *buffers, "--max-memory", "1G"]),
-        ("symbolic: the same line, --max-memory 1G",
+        ("symbolic: the same line, no limit",
+         ["synth", "m0.gen", "b0.gen", *line, *buffers, "--engine", "symbolic"]),
+        ("symbolic: the same line, --max-memory 16M",
          ["synth", "m0.gen", "b0.gen", *line, *buffers, "--engine", "symbolic",
-          "--max-memory", "1G"]),
-        ("symbolic: the same line, --max-nodes 10^6",
+          "--max-memory", "16M"]),
+        ("symbolic: the same line, --max-nodes 1000",
          ["synth", "m0.gen", "b0.gen", *line, *buffers, "--engine", "symbolic",
-          "--max-nodes", "1000000"]),
+          "--max-nodes", "1000"]),
         ("study, grid model, explicit engine, --max-states 10^8, 19 positioners, "
          "2 repaired fields",
          ["states", "--model", "grid", "--engine", "explicit", "--max-states", "100000000",
@@ -280,6 +282,10 @@ page. The rules behind the tables:
   the study's process is killed outright. With workers the signal is recorded and acted on
   by the loop that collects results: raising it where it lands (inside the executor's locks)
   hung the exit in 1 of about 100 measured runs.
+  In the study's own process (`--jobs 1`) the signal raises where it lands, as Ctrl-C does
+  in Python; a library can turn it into an error of its own (numpy raised a `TypeError`
+  from a comparison of structured arrays, and the run exited with status 1, in 1 of 40
+  runs), so an error that follows a signal is reported as the stop (0 of 40 after the fix).
 - **One writer per results directory**: `DIR/.lock`, held with `flock` for the life of the
   run and released by the system however the run ends.
 """
