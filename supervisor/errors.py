@@ -45,6 +45,16 @@ class StateLimitError(SupervisorError, RuntimeError):
         super().__init__(f"{operation} stopped at {reached:,} {unit} "
                          f"({self.limit_text('max_states')})")
 
+    def detached(self) -> StateLimitError:
+        """This error without the frames it was raised through, nor the error it came
+        from: kept in a result, or raised on, it then keeps none of their objects alive.
+        (A symbolic synthesis' frames hold its BDDs; freed by the garbage collector instead
+        of in order, dd's manager can go before its BDDs, and dd prints "Still N nodes
+        referenced upon shutdown".)"""
+        self.__context__ = None
+        self.__cause__ = None
+        return self.with_traceback(None)
+
     def limit_text(self, name: str) -> str:
         """The limit met, for messages: ``max_states=500`` (``name`` names the option) or
         the memory budget with the way to raise it."""

@@ -409,7 +409,7 @@ def _synthesize_part(problem: SynthesisProblem, plants: tuple[int, ...],
             sup = supcon(local, max_states=max_states)
     except StateLimitError as error:
         over = Part(plants, specs, size, "over_limit", use, time.perf_counter() - started,
-                    error=error)
+                    error=error.detached())
         return _witnessed(local, over, max_seconds) if witness else over
     status = "ok" if sup.n_states else "empty"
     return Part(plants, specs, size, status, use, time.perf_counter() - started, sup)

@@ -776,10 +776,14 @@ def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal,
     supervisor when it holds a marked state)."""
     memory = memory_budget()
     progress: dict = {"where": "encoding the components", "nodes": 0}
-    with _out_of_memory_as_node_limit(memory, lambda: _nodes(progress),
-                                      lambda: progress["where"]):
-        return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal,
-                           max_seconds)
+    try:
+        with _out_of_memory_as_node_limit(memory, lambda: _nodes(progress),
+                                          lambda: progress["where"]):
+            return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal,
+                               max_seconds)
+    except StateLimitError as error:
+        progress.clear()
+        raise error.detached() from None   # (its frames hold the BDDs)
 
 
 @contextmanager

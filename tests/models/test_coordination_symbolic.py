@@ -10,6 +10,7 @@ from models.coordination import coordination_supervisor, replay
 from models.plans import replay_plan
 from supervisor import language_equal, modular
 from tests.models.strategies import assigned_planes
+from tests.supervisor.live_bdds import live_bdds, without_garbage_collection
 
 pytest.importorskip("dd.cudd")
 
@@ -120,6 +121,22 @@ def test_past_the_limit_a_witness_is_a_coordination_of_the_exact_supervisor(case
     assert replay(plane, limited.schedule()).collisions == []
     timed = limited.plan()
     assert replay_plan(plane, timed, a.poses).collisions == []
+
+
+@pytest.mark.parametrize("max_nodes, status", [(None, "ok"), (1, "nonempty")])
+def test_a_plane_leaves_no_bdd_to_the_garbage_collector(max_nodes, status):
+    """The BDDs of the neighbourhood checks and of the components, stopped or not, are
+    freed by reference counts once the result goes (tests/supervisor/live_bdds.py says
+    why)."""
+    plane = hex_focal_plane(4)
+    _, a = fully_assigned(plane, seed=1)
+    with without_garbage_collection():
+        before = live_bdds()
+        result = coordination_supervisor(plane, a, resolution_deg=30, engine="symbolic",
+                                         max_nodes=max_nodes, pair_check=False)
+        assert result.status == status
+        del result
+        assert live_bdds() == before
 
 
 def test_unknown_engine_is_refused():

@@ -83,3 +83,24 @@ def test_synth_past_its_limit_reports_a_witness(capsys):
     assert isinstance(row["witness"], list) and exact.accepts(row["witness"])
     assert main([*args, "--witness", "--minimize"]) == 2
     assert "--witness cannot be combined" in capsys.readouterr().err
+
+
+def test_a_symbolic_limit_prints_one_line_and_nothing_at_exit(tmp_path):
+    """Past the memory budget, the symbolic engine's error is the only line: the BDDs its
+    frames held are freed before the manager (else dd prints "Still N nodes referenced
+    upon shutdown" as the interpreter exits)."""
+    import pytest
+
+    pytest.importorskip("dd.cudd")
+    from benchmarks.bench_reliability import _gen_files
+
+    _gen_files(tmp_path)
+    line = [x for i in range(1, 30) for x in ("--plant", f"m{i}.gen")]
+    buffers = [x for i in range(1, 29) for x in ("--spec", f"b{i}.gen")]
+    done = subprocess.run([sys.executable, "-m", "fibersct", "synth", "m0.gen", "b0.gen",
+                           *line, *buffers, "--engine", "symbolic", "--max-memory", "16M"],
+                          cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True)   # (one pipe for both: how dd's message showed)
+    assert done.returncode == 2
+    assert done.stdout.strip().splitlines() == [done.stdout.strip()]
+    assert "memory budget 16 MiB" in done.stdout

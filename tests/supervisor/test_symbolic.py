@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from supervisor import Automaton, accessible, language_equal, supcon, sync
+from supervisor import Automaton, StateLimitError, accessible, language_equal, supcon, sync
 
 pytest.importorskip("dd.cudd")
 
@@ -16,6 +16,7 @@ from supervisor.symbolic import (  # noqa: E402
     symbolic_reachable,
     symbolic_supcon,
 )
+from tests.supervisor.live_bdds import live_bdds, without_garbage_collection  # noqa: E402
 from tests.supervisor.strategies import automata, plant_and_spec, renamed_copy  # noqa: E402
 from tests.supervisor.wonham import agv_system, small_factory, transfer_line  # noqa: E402
 
@@ -313,6 +314,20 @@ def test_node_limit_stops_with_a_message():
                                            controllable=[f"a{k}"]) for k in range(12)]
     with pytest.raises(NodeLimitError, match="max_nodes=10"):
         symbolic_supcon(machines, [], max_nodes=10)
+
+
+@pytest.mark.parametrize("limit", [dict(max_nodes=10), dict(max_seconds=0.0)])
+def test_a_stopped_synthesis_holds_no_bdd(limit):
+    """The error of a stopped synthesis keeps none of its BDDs alive through its frames
+    (tests/supervisor/live_bdds.py says why it matters)."""
+    machines = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 0)], 0, [0],
+                                           controllable=[f"a{k}"]) for k in range(12)]
+    with without_garbage_collection():
+        before = live_bdds()
+        with pytest.raises(StateLimitError) as stopped:
+            symbolic_supcon(machines, [], **limit)
+        assert stopped.value.__traceback__ is not None     # (the error and its frames, alive)
+        assert live_bdds() == before
 
 
 def test_bad_order_is_named():
