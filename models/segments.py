@@ -20,9 +20,60 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     >>> float(segment_distance([0, 0], [1, 0], [0, 1], [1, 2]))
     1.0
     """
-    point_p, point_q = closest_points(p0, p1, q0, q1)
-    gap = point_p - point_q
-    return np.hypot(gap[..., 0], gap[..., 1])
+    p0, p1, q0, q1 = (np.asarray(x, dtype=float) for x in (p0, p1, q0, q1))
+    d1, d2 = p1 - p0, q1 - q0
+    a = d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]
+    e = d2[..., 0] * d2[..., 0] + d2[..., 1] * d2[..., 1]
+    if np.ndim(a * e) == 0 or np.any(a <= _TINY) or np.any(e <= _TINY):
+        # one pair (nothing to gain in place), or some segments are points
+        point_p, point_q = closest_points(p0, p1, q0, q1)
+        gap = point_p - point_q
+        return np.hypot(gap[..., 0], gap[..., 1])
+    return _proper_distance(p0, q0, d1, d2, a, e)
+
+
+def _proper_distance(p0, q0, d1, d2, a, e) -> np.ndarray:
+    """:func:`segment_distance` where no segment is a point: the arithmetic of
+    :func:`closest_points`, operation for operation (the same bits: only the order of
+    the operands of ``+`` and ``*`` differs), on one coordinate at a time and in place,
+    without the closest points themselves. On the collision masks' fine capsule pairs it
+    takes half the time."""
+    d1x, d1y, d2x, d2y = d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1]
+    rx, ry = p0[..., 0] - q0[..., 0], p0[..., 1] - q0[..., 1]
+    f = d2x * rx
+    f += d2y * ry
+    c = d1x * rx
+    c += d1y * ry
+    b = d1x * d2x
+    b += d1y * d2y
+    product = a * e
+    limit = np.maximum(product, _TINY)
+    limit *= _TINY
+    denominator = product - b * b
+    parallel = ~(denominator > limit)                   # (NaN too, as in closest_points)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = b * f
+        s -= c * e
+        s /= denominator
+        np.clip(s, 0.0, 1.0, out=s)
+        s[parallel] = 0.0
+        t = b * s
+        t += f
+        t /= e
+        clamped = np.clip(t, 0.0, 1.0)
+        again = t != clamped
+        if again.any():
+            s_again = b * clamped
+            s_again -= c
+            s_again /= a
+            s = np.where(again, np.clip(s_again, 0.0, 1.0, out=s_again), s)
+    gap_x = d1x * s
+    gap_x += p0[..., 0]
+    gap_x -= q0[..., 0] + d2x * clamped
+    gap_y = d1y * s
+    gap_y += p0[..., 1]
+    gap_y -= q0[..., 1] + d2y * clamped
+    return np.hypot(gap_x, gap_y)
 
 
 def closest_points(p0, p1, q0, q1) -> tuple[np.ndarray, np.ndarray]:

@@ -24,6 +24,7 @@ from models.geometry import (
     reachable,
     segment_distance,
 )
+from models.segments import closest_points
 from tests.models.slopes import matches_a_slope
 
 coordinate = st.floats(-100, 100, allow_nan=False)
@@ -113,6 +114,30 @@ def test_segment_distance_matches_shapely(values):
     p0, p1, q0, q1 = np.array(values).reshape(4, 2)
     expected = shapely.distance(_shape(p0, p1), _shape(q0, q1))
     assert segment_distance(p0, p1, q0, q1) == pytest.approx(expected, abs=1e-9)
+
+
+@settings(max_examples=200)
+@given(st.integers(1, 6), st.integers(1, 6), st.integers(0, 2**32 - 1), st.sampled_from(
+    ["general", "parallel", "touching", "points"]))
+def test_segment_distance_is_the_distance_of_the_closest_points_bit_for_bit(u, v, seed, kind):
+    """The in-place kernel of segment_distance gives the very bits of the closest points'
+    distance, broadcast over (u, 1) by (1, v) pairs as the collision masks use it."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(3, u, 1, 2, 2)) * 10
+    b = rng.normal(size=(3, 1, v, 2, 2)) * 10
+    if kind == "parallel":
+        b = np.broadcast_to(a[:, :1], (3, 1, 1, 2, 2)) + rng.normal(size=(3, 1, v, 1, 2))
+    elif kind == "touching":
+        b = b.copy()
+        b[..., 0, :] = a[:, :1, :, 1, :]
+    elif kind == "points":
+        b = b.copy()
+        b[..., 1, :] = b[..., 0, :]
+    point_p, point_q = closest_points(a[..., 0, :], a[..., 1, :], b[..., 0, :], b[..., 1, :])
+    expected = np.hypot(*np.moveaxis(point_p - point_q, -1, 0))
+    got = segment_distance(a[..., 0, :], a[..., 1, :], b[..., 0, :], b[..., 1, :])
+    assert got.shape == expected.shape == (3, u, v)
+    assert np.array_equal(got, expected)
 
 
 def test_segment_distance_of_parallel_and_degenerate_segments():
