@@ -144,6 +144,7 @@ class CoordinationResult:
     blocking_pairs: list = field(default_factory=list)
     blocking_groups: list = field(default_factory=list)
     _clear_groups: set = field(default_factory=set, repr=False, compare=False)
+    _clear_pairs: set = field(default_factory=set, repr=False, compare=False)
     _schedule: Schedule | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -340,8 +341,10 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
     specs_done = time.perf_counter()
 
     blocking: list[tuple[int, int]] = []
+    clear_pairs: set[tuple[int, int]] = set()
     if not reasons and options["pair_check"]:
-        blocking = _blocking_pairs(automata, pair_masks, obstacle_specs)
+        blocking, clear_pairs = _blocking_pairs(automata, pair_masks, obstacle_specs,
+                                                previous)
         reasons += [f"positioners {i} and {j} block each other (their pair has no complete "
                     "coordination)" for i, j in blocking]
     groups: list[BlockingGroup] = []
@@ -371,7 +374,7 @@ def _coordination(focal_plane: FocalPlane, assignment, routes, still_poses, opti
                                    synthesis=done - specs_done),
                               conflict_pairs=sorted(pair_masks), collision_masks=pair_masks,
                               blocking_pairs=blocking, blocking_groups=groups,
-                              _clear_groups=clear)
+                              _clear_groups=clear, _clear_pairs=clear_pairs)
 
 
 def _positioner(focal_plane: FocalPlane, assignment, i: int, routes, options: dict
@@ -533,7 +536,7 @@ def _pair_blocks(focal_plane, assignment, pair: tuple[int, int], routes, options
     automata = {k: _positioner(focal_plane, assignment, k, routes, options) for k in pair}
     reasons, specs, masks = _specifications(focal_plane, automata,
                                             assignment.target_of >= 0, None)
-    return bool(reasons) or bool(_blocking_pairs(automata, masks, specs))
+    return bool(reasons) or bool(_blocking_pairs(automata, masks, specs)[0])
 
 
 def _blocked_positioners(result: CoordinationResult, members: set[int]) -> set[int]:
@@ -563,17 +566,27 @@ def _routes_of(routes, i: int, focal_plane: FocalPlane, target):
     return routes.get(i)
 
 
-def _blocking_pairs(automata, pair_masks, obstacle_specs) -> list[tuple[int, int]]:
+def _blocking_pairs(automata, pair_masks, obstacle_specs,
+                    previous: CoordinationResult | None = None
+                    ) -> tuple[list[tuple[int, int]], set[tuple[int, int]]]:
     """The conflicting pairs whose own supervisor is empty (a necessary condition of a
-    complete coordination of the plane: every pair must have one)."""
-    blocking = []
+    complete coordination of the plane: every pair must have one), and the clear ones. A
+    pair that ``previous`` found clear with the same automata is clear (its mask and
+    obstacle specs are the same too)."""
+    blocking, clear = [], set()
     for (i, j), mask in pair_masks.items():
+        if previous is not None and (i, j) in previous._clear_pairs and all(
+                automata[k] is previous.automata.get(k) for k in (i, j)):
+            clear.add((i, j))
+            continue
         specs = [obstacle_specs[k] for k in (i, j) if k in obstacle_specs]
         sup = supcon([automata[i].automaton, automata[j].automaton], specs,
                      exclusions=[(0, 1, mask)])
         if sup.n_states == 0:
             blocking.append((i, j))
-    return blocking
+        else:
+            clear.add((i, j))
+    return blocking, clear
 
 
 NEIGHBOURHOOD_CHECK_FROM = 12

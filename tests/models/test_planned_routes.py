@@ -112,6 +112,23 @@ def test_the_planned_pass_reuses_only_what_did_not_change():
                                 routes="planned")
     touched = [p for p in pairs if 5 in p]
     assert measured.call_count == len(pairs) + 2 + len(touched)
+    # and checks again only the conflicting pairs with that positioner (the pair check)
+    passes = []
+    real = coordination._coordination
+
+    def recorded(*args, **kwargs):
+        passes.append(real(*args, **kwargs))
+        return passes[-1]
+
+    with mock.patch.object(coordination, "_coordination", recorded), \
+            mock.patch.object(coordination, "supcon", wraps=coordination.supcon) as checked:
+        coordination_supervisor(plane, a, resolution_deg=30, model="routes", engine="auto",
+                                routes="planned")
+    first, second = passes
+    assert first.blocking_pairs and not second.blocking_pairs
+    again = [p for p in second.conflict_pairs if 5 in p]
+    assert checked.call_count == len(first.conflict_pairs) + 2 + len(again)
+    assert second._clear_pairs == set(second.conflict_pairs)
 
 
 def _empty_component(positioners, unreached=()):
