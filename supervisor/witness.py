@@ -35,7 +35,7 @@ from supervisor.problem import SynthesisProblem
 from supervisor.reachability import distance_to_marked, unwound
 
 __all__ = ["STORED_ENTRY_BYTES", "STORED_STATE_BYTES", "WITNESS_EXPANSIONS", "WITNESS_RESTARTS",
-           "find_witness", "witness_failure"]
+           "WITNESS_STORED_STATES", "find_witness", "witness_failure"]
 
 WITNESS_EXPANSIONS = 200_000
 """The default number of product states :func:`find_witness` expands before it gives up."""
@@ -43,6 +43,13 @@ WITNESS_EXPANSIONS = 200_000
 WITNESS_RESTARTS = 3
 """Per plant component, the times the prioritized search of :func:`find_witness` may
 restart with that component first."""
+
+WITNESS_STORED_STATES = 1_000_000
+"""The most product states the greedy search of :func:`find_witness` stores, below what the
+memory budget allows: 1.2 GiB at 115 components. On components of 32–36 positioners past
+their limit it found no witness with 4 M states stored; on one of 115 it grew to 9 GiB
+without finding one, while the prioritized search found every witness of the 37-positioner
+planes (docs/coordination.md)."""
 
 STORED_STATE_BYTES = 8
 """Bytes per component of a product state the greedy search stores (a tuple's slot)."""
@@ -170,9 +177,9 @@ def find_witness(problem: SynthesisProblem, max_expansions: int | None = WITNESS
     """A witness of ``problem`` (see the module), or None when neither search finds one
     (None too when none exists: neither search is exhaustive, so None does not mean that
     the supervisor is empty). Both searches together stop after ``max_seconds``, and the
-    greedy one before the states it stores would pass the memory budget
-    (:func:`~supervisor.budget.memory_budget`, at :data:`STORED_STATE_BYTES` per component
-    and :data:`STORED_ENTRY_BYTES` per state); a search stopped finds nothing.
+    greedy one before the states it stores pass :data:`WITNESS_STORED_STATES` or the memory
+    budget (:func:`~supervisor.budget.memory_budget`, at :data:`STORED_STATE_BYTES` per
+    component and :data:`STORED_ENTRY_BYTES` per state); a search stopped finds nothing.
 
     1. *Prioritized* (where every event belongs to one plant component, with the specs
        over its events alone): the components are put into the string one at a time, each
@@ -210,7 +217,8 @@ def find_witness(problem: SynthesisProblem, max_expansions: int | None = WITNESS
 def _greedy(product: _Product, problem: SynthesisProblem, init: tuple,
             max_expansions: int | None, clock: _Clock) -> list[str] | None:
     distances = [distance_to_marked(a).tolist() for a in problem.plants]
-    max_stored = memory_budget() // (STORED_STATE_BYTES * len(init) + STORED_ENTRY_BYTES)
+    max_stored = min(WITNESS_STORED_STATES, memory_budget()
+                     // (STORED_STATE_BYTES * len(init) + STORED_ENTRY_BYTES))
 
     def remaining(state: tuple) -> float:
         return sum(d[q] for d, q in zip(distances, state))

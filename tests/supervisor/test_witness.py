@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from supervisor import Automaton, supcon
+from supervisor import Automaton, supcon, witness
 from supervisor.budget import set_memory_budget
 from supervisor.modular import synthesize
 from supervisor.problem import SynthesisProblem
@@ -215,6 +215,19 @@ def test_the_greedy_search_stays_within_the_memory_budget():
         assert find_witness(problem) is not None
     finally:
         set_memory_budget(None)
+
+
+def test_the_greedy_search_stores_at_most_its_own_cap(monkeypatch):
+    """The same two plants: past WITNESS_STORED_STATES stored states (whatever the memory
+    budget allows) the greedy search stops and finds nothing."""
+    def machine(own):
+        return Automaton.from_transitions([(0, own, 1), (1, "sync", 2)], 0, [2],
+                                          controllable=[own, "sync"])
+    problem = SynthesisProblem((machine("a"), machine("b")))
+    monkeypatch.setattr(witness, "WITNESS_STORED_STATES", 2)
+    assert find_witness(problem) is None
+    monkeypatch.setattr(witness, "WITNESS_STORED_STATES", 4)
+    assert find_witness(problem) is not None
 
 
 @settings(max_examples=30, deadline=None)
