@@ -48,8 +48,8 @@ WITNESS_STORED_STATES = 1_000_000
 """The most product states the greedy search of :func:`find_witness` stores, below what the
 memory budget allows: 1.2 GiB at 115 components. On components of 32–36 positioners past
 their limit it found no witness with 4 M states stored; on one of 115 it grew to 9 GiB
-without finding one, while the prioritized search found every witness of the 37-positioner
-planes (docs/coordination.md)."""
+without finding one, while the prioritized search found the witnesses of 5 of the 6
+witnessed 37-positioner planes (the sixth was not checked; docs/coordination.md)."""
 
 STORED_STATE_BYTES = 8
 """Bytes per component of a product state the greedy search stores (a tuple's slot)."""
