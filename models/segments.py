@@ -24,20 +24,21 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     d1, d2 = p1 - p0, q1 - q0
     a = d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]
     e = d2[..., 0] * d2[..., 0] + d2[..., 1] * d2[..., 1]
-    if np.ndim(a * e) == 0 or np.any(a <= _TINY) or np.any(e <= _TINY):
+    product = a * e
+    if np.ndim(product) == 0 or np.any(a <= _TINY) or np.any(e <= _TINY):
         # one pair (nothing to gain in place), or some segments are points
         point_p, point_q = closest_points(p0, p1, q0, q1)
         gap = point_p - point_q
         return np.hypot(gap[..., 0], gap[..., 1])
-    return _proper_distance(p0, q0, d1, d2, a, e)
+    return _proper_distance(p0, q0, d1, d2, a, e, product)
 
 
-def _proper_distance(p0, q0, d1, d2, a, e) -> np.ndarray:
+def _proper_distance(p0, q0, d1, d2, a, e, product) -> np.ndarray:
     """:func:`segment_distance` where no segment is a point: the arithmetic of
     :func:`closest_points`, operation for operation (the same bits: only the order of
     the operands of ``+`` and ``*`` differs), on one coordinate at a time and in place,
     without the closest points themselves. On the collision masks' fine capsule pairs it
-    takes half the time."""
+    takes half the time. ``product``: ``a * e``."""
     d1x, d1y, d2x, d2y = d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1]
     rx, ry = p0[..., 0] - q0[..., 0], p0[..., 1] - q0[..., 1]
     f = d2x * rx
@@ -46,7 +47,6 @@ def _proper_distance(p0, q0, d1, d2, a, e) -> np.ndarray:
     c += d1y * ry
     b = d1x * d2x
     b += d1y * d2y
-    product = a * e
     limit = np.maximum(product, _TINY)
     limit *= _TINY
     denominator = product - b * b

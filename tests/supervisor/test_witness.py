@@ -198,13 +198,18 @@ def test_the_witness_search_stops_at_its_time_limit():
     assert find_witness(problem, max_seconds=60.0) == find_witness(problem)
 
 
-def test_the_greedy_search_stays_within_the_memory_budget():
-    """Two plants that share an event (the greedy search alone): with a budget of two
-    stored states it stops and finds nothing."""
+def _two_plants_sharing_an_event() -> SynthesisProblem:
+    """Two plants that share an event: the greedy search alone applies."""
     def machine(own):
         return Automaton.from_transitions([(0, own, 1), (1, "sync", 2)], 0, [2],
                                           controllable=[own, "sync"])
-    problem = SynthesisProblem((machine("a"), machine("b")))
+    return SynthesisProblem((machine("a"), machine("b")))
+
+
+def test_the_greedy_search_stays_within_the_memory_budget():
+    """Two plants that share an event (the greedy search alone): with a budget of two
+    stored states it stops and finds nothing."""
+    problem = _two_plants_sharing_an_event()
     found = find_witness(problem)
     assert found is not None and witness_failure(problem, found) is None
     entry = STORED_STATE_BYTES * 2 + STORED_ENTRY_BYTES
@@ -220,10 +225,7 @@ def test_the_greedy_search_stays_within_the_memory_budget():
 def test_the_greedy_search_stores_at_most_its_own_cap(monkeypatch):
     """The same two plants: past WITNESS_STORED_STATES stored states (whatever the memory
     budget allows) the greedy search stops and finds nothing."""
-    def machine(own):
-        return Automaton.from_transitions([(0, own, 1), (1, "sync", 2)], 0, [2],
-                                          controllable=[own, "sync"])
-    problem = SynthesisProblem((machine("a"), machine("b")))
+    problem = _two_plants_sharing_an_event()
     monkeypatch.setattr(witness, "WITNESS_STORED_STATES", 2)
     assert find_witness(problem) is None
     monkeypatch.setattr(witness, "WITNESS_STORED_STATES", 4)
