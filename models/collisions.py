@@ -14,6 +14,9 @@ before.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import shapely
 
@@ -23,8 +26,8 @@ from models.geometry import arm_segments, capsule_hull
 from models.segments import segment_distance
 from supervisor import Automaton, sync
 
-__all__ = ["REFINE_FACTOR", "REFINE_LEVELS", "STANDING_LEVELS", "collision_mask",
-           "collision_spec", "obstacle_mask", "obstacle_spec"]
+__all__ = ["REFINE_FACTOR", "REFINE_LEVELS", "STANDING_LEVELS", "MASK_THREADS",
+           "collision_mask", "collision_masks", "collision_spec", "obstacle_mask", "obstacle_spec"]
 
 
 _CHUNK = 1 << 16
@@ -328,6 +331,29 @@ def collision_mask(automaton_i: PositionerAutomaton, automaton_j: PositionerAuto
                         len(automaton_i.spec.colliding_arms), shape)
     hits = _refined(hits, automaton_i, automaton_j)
     return hits[np.ix_(automaton_i.state_region, automaton_j.state_region)]
+
+
+MASK_THREADS = 2
+"""Threads that measure a plane's pair masks at once (at most the cores): numpy's and
+shapely's kernels release the GIL, and two threads measured the 231 masks of a
+37-positioner plane in 3.0–3.9 s against 5.0–6.0 s in one (2 cores)."""
+
+
+def collision_masks(pairs: list[tuple[PositionerAutomaton, PositionerAutomaton]],
+                    threads: int | None = None) -> list[np.ndarray]:
+    """:func:`collision_mask` of each pair of automata, in order, measured by ``threads``
+    threads (default :data:`MASK_THREADS`, at most the cores). Each mask is the same as
+    alone: the threads share nothing but the automata's cached geometry, which must be
+    built first (:attr:`~models.automata.PositionerAutomaton.region_capsules`)."""
+    threads = min(MASK_THREADS, os.cpu_count() or 1) if threads is None else threads
+    if threads < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    for a, b in pairs:
+        _ = a.region_capsules, b.region_capsules    # (a cached_property: built here, once)
+    if threads == 1 or len(pairs) < 2:
+        return [collision_mask(a, b) for a, b in pairs]
+    with ThreadPoolExecutor(threads) as pool:
+        return list(pool.map(lambda pair: collision_mask(*pair), pairs))
 
 
 def collision_spec(focal_plane: FocalPlane, i: int, j: int, automaton_i: PositionerAutomaton,

@@ -20,7 +20,7 @@ import networkx as nx
 import numpy as np
 
 from models.automata import PositionerAutomaton, positioner_automaton, sweep_samples
-from models.collisions import collision_mask, obstacle_mask, obstacle_spec
+from models.collisions import collision_masks, obstacle_mask, obstacle_spec
 from models.focal_plane import FocalPlane
 from models.geometry import clearance
 from models.planned_routes import planned_routes, with_planned_routes
@@ -423,22 +423,33 @@ def _specifications(focal_plane: FocalPlane, automata: dict[int, PositionerAutom
             reasons.append(f"home pose of positioner {i} collides with a static neighbour")
         if blocked.any():
             obstacle_specs[i] = obstacle_spec(focal_plane, i, a, static, still_poses)
-    for i, j in focal_plane.neighbours.tolist():
-        if not (i in automata and j in automata):     # (the assigned ones, or some)
-            continue
-        if previous is not None and all(automata[k] is previous.automata.get(k)
-                                        for k in (i, j)):
-            mask = previous.collision_masks.get((i, j))
-            if mask is None:
-                continue
-        else:
-            mask = collision_mask(automata[i], automata[j])
+    for (i, j), mask in _pair_masks(focal_plane, automata, previous).items():
         if not mask.any():
             continue
         if mask[automata[i].target_state, automata[j].target_state]:
             reasons.append(f"target poses of positioners {i} and {j} collide")
         pair_masks[(i, j)] = mask
     return reasons, obstacle_specs, pair_masks
+
+
+def _pair_masks(focal_plane: FocalPlane, automata: dict[int, PositionerAutomaton],
+                previous: CoordinationResult | None) -> dict[tuple[int, int], np.ndarray]:
+    """The collision mask of every neighbour pair of ``automata``, in the plane's order:
+    ``previous``'s where both automata are its own (a pair it kept no mask of is clear, and
+    left out), the others measured together (:func:`~models.collisions.collision_masks`)."""
+    wanted = [(i, j) for i, j in focal_plane.neighbours.tolist()
+              if i in automata and j in automata]       # (the assigned ones, or some)
+    old = {} if previous is None else previous.collision_masks
+
+    def reused(pair: tuple[int, int]) -> bool:
+        return previous is not None and all(automata[k] is previous.automata.get(k)
+                                            for k in pair)
+
+    measured = [pair for pair in wanted if not reused(pair)]
+    masks = dict(zip(measured, collision_masks([(automata[i], automata[j])
+                                                for i, j in measured])))
+    return {pair: masks[pair] if pair in masks else old[pair] for pair in wanted
+            if pair in masks or pair in old}
 
 
 def _synthesis(assigned: list[int], automata, pair_masks, obstacle_specs, engine: str,

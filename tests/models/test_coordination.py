@@ -23,6 +23,7 @@ from models.collisions import (
     REFINE_LEVELS,
     STANDING_LEVELS,
     collision_mask,
+    collision_masks,
     collision_spec,
     obstacle_mask,
     obstacle_spec,
@@ -523,6 +524,27 @@ def test_the_levels_in_small_chunks_give_the_same_mask(a0, b0, a1, b1, chunk):
     whole = collision_mask(p0, p1)
     with mock.patch.object(collisions, "_CHUNK", chunk):
         assert np.array_equal(collision_mask(p0, p1), whole)
+
+
+@settings(max_examples=5, deadline=None)
+@given(st.integers(0, 2**16), st.integers(1, 4))
+def test_masks_measured_by_threads_are_each_the_mask_alone(seed, threads):
+    """A plane's masks measured together, by any number of threads sharing the automata,
+    are the masks measured one at a time, in the pairs' order."""
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=seed)
+    automata = [positioner_automaton(plane, i, a.poses[i], 30.0, model="routes")
+                for i in range(7)]
+    pairs = [(automata[i], automata[j]) for i, j in plane.neighbours.tolist()]
+    alone = [collision_mask(p, q) for p, q in pairs]
+    together = collision_masks(pairs, threads=threads)
+    assert len(together) == len(alone)
+    assert all(np.array_equal(x, y) for x, y in zip(together, alone))
+
+
+def test_masks_need_a_thread():
+    with pytest.raises(ValueError, match="threads must be at least 1, got 0"):
+        collision_masks([], threads=0)
 
 
 @settings(max_examples=40, deadline=None)

@@ -104,10 +104,11 @@ def test_the_planned_pass_reuses_only_what_did_not_change():
         assert np.array_equal(planned.collision_masks[pair], mask)
     # the second pass measures again only the pairs with the positioner given a planned
     # route (after the trials of the blocking pair with 4's, then 5's planned route alone)
-    from models import coordination
+    from models import collisions, coordination
     pairs = [tuple(p) for p in plane.neighbours.tolist()]
-    with mock.patch.object(coordination, "collision_mask",
-                           wraps=coordination.collision_mask) as measured:
+    with mock.patch.object(collisions, "collision_mask",     # (one thread: exact counts)
+                           wraps=collisions.collision_mask) as measured, \
+            mock.patch.object(collisions, "MASK_THREADS", 1):
         coordination_supervisor(plane, a, resolution_deg=30, model="routes", engine="auto",
                                 routes="planned")
     touched = [p for p in pairs if 5 in p]
