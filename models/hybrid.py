@@ -104,7 +104,8 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              zone_mm: float = DEFAULT_ZONE_MM, safety_brake: bool = True,
              deadlock_window_s: float = 1.0,
              escape_s: float = 2.0, direction: str = "forward", approach: str | None = None,
-             free_positioners: str = "yield", record: bool = False) -> HybridResult:
+             free_positioners: str = "yield", record: bool = False,
+             on_round=None) -> HybridResult:
     """Simulate hybrid coordination of every assigned positioner from home to its target.
 
     Parameters
@@ -168,6 +169,14 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
     record : bool
         Keep the poses of every step (``trajectory``, shape ``(steps + 1, n, 2)``), in
         forward time for both directions.
+    on_round : callable, optional
+        Reverse only: called after each round as ``on_round(number, home, poses)``, with
+        the round's number (from 1), a boolean per positioner that this round brought home
+        (from its target, moving) and, with ``record``, the round's poses in forward time
+        (``(steps + 1, n, 2)``: each positioner that got home starts there and ends at its
+        target; None without ``record``). An exception it raises stops the simulation and
+        reaches the caller: a planner that needs only some positioners' paths stops at the
+        first round that brings them (:func:`models.planned_routes.planned_routes`).
 
     Raises
     ------
@@ -211,6 +220,9 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
             raise ValueError(f"{name} must be one of {[v for v in allowed if v]}, got {value!r}")
     if direction == "lattice" and approach is not None:
         raise ValueError("approach applies to the field's directions, not to 'lattice'")
+    if on_round is not None and direction != "reverse":
+        raise ValueError(f"on_round observes the rounds of direction='reverse', not of "
+                         f"direction={direction!r}")
     if approach is None:
         approach = "line" if direction == "forward" else "fold"
     assigned = assignment.target_of >= 0
@@ -245,7 +257,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
         final_poses = run.final_poses
     else:
         run, keep, held, first, rounds = _reverse_rounds(focal_plane, home, target, assigned,
-                                                         rank, field, t_max, record)
+                                                         rank, field, t_max, record, on_round)
         time_to_converge = np.full(n, np.nan)
         start_s, frames = _play_placement(focal_plane, first, 0.0, home.copy(), target, dt,
                                           tolerance_mm, time_to_converge, record)
@@ -389,7 +401,8 @@ def _arrival(focal_plane, p, path, end, target, t0, dt, tolerance_mm, time_to_co
 _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan starts exactly there
 
 
-def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, record):
+def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, record,
+                    on_round=None):
     """Plan from the targets to home until every kept positioner gets home or is held.
 
     A positioner stuck once is retried ahead of its neighbours by the other approach; stuck
@@ -423,6 +436,9 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
         run = _run(focal_plane, start, home, moving | free, moving, rank + 10 * level + boost,
                    back, t_max, record=record, stop_when_stalled=True, finish=moving | free,
                    switched=promoted)
+        if on_round is not None:
+            on_round(rounds, moving & run.arrived,
+                     np.array(run.trajectory[::-1]) if record else None)
         stuck = moving & ~run.arrived
         astray = free & ~run.at_goal
         if not stuck.any() and not astray.any():

@@ -1,14 +1,14 @@
 """Routes from the reverse hybrid planner, for pairs that block on the default routes.
 
 Three fixed routes per positioner (:func:`models.automata.default_routes`) leave some pairs
-without a complete coordination where a planner that moves freely finds one: each
-positioner of the pair must weave around the other. :func:`planned_routes` runs the reverse
-hybrid planner (:func:`models.hybrid.simulate`, ``direction="reverse"``) on the plane and
-turns the path it found for each positioner into a route: the joint-space polyline of its
-recorded poses, simplified within ``tolerance_deg`` (Douglas–Peucker, shapely's
-``simplify``). The supervisor then chooses it or not, and orders it among the neighbours'
-moves itself: the route is a choice more, never a constraint, and the supervisor's own
-collision tests decide whether it is safe.
+without a complete coordination where a planner that moves freely finds one: each positioner
+of the pair must weave around the other. :func:`planned_routes` runs the reverse hybrid
+planner (:func:`models.hybrid.simulate`, ``direction="reverse"``) on the plane and turns the
+path it found for each positioner (in the first round that brought every wanted one home)
+into a route: the joint-space polyline of its recorded poses, simplified within
+``tolerance_deg`` (Douglas–Peucker, shapely's ``simplify``). The supervisor then chooses it
+or not, and orders it among the neighbours' moves itself: the route is a choice more, never
+a constraint, and the supervisor's own collision tests decide whether it is safe.
 """
 
 from __future__ import annotations
@@ -42,10 +42,14 @@ def planned_routes(focal_plane: FocalPlane, assignment,
 
     The planner runs with seeds ``seed``, ``seed + 1``, … (at most ``attempts`` runs) until
     one brings every positioner of ``positioners`` (default: every assigned one) to its
-    target; the routes are that run's. When none does, each positioner's route comes from
-    the first run that brought it (runs with different tie orders: the supervisor checks
-    the routes against each other anyway). ``runs``: a dict kept across calls on the same
-    plane, assignment and tolerance, so that each seed's run is made once.
+    target; the routes are that run's, from its first round that brought them all (the
+    planner plans backwards in rounds, and its later rounds plan around the positioners
+    stuck in the earlier ones: when the wanted ones are not among them, those rounds are
+    not waited for). When none does, each positioner's route comes from the first run that
+    brought it (runs with different tie orders: the supervisor checks the routes against
+    each other anyway). ``runs``: a dict kept across calls on the same plane, assignment
+    and tolerance, so that each seed's run is made once (made again, further, for wanted
+    positioners that a stopped run had not brought).
 
     Examples
     --------
@@ -66,9 +70,10 @@ def planned_routes(focal_plane: FocalPlane, assignment,
     runs = {} if runs is None else runs
     routes: dict[int, np.ndarray] = {}
     for attempt in range(seed, seed + attempts):
-        if attempt not in runs:
-            runs[attempt] = _planned_run(focal_plane, assignment, tolerance_deg, attempt)
-        found, converged = runs[attempt]
+        found, converged, whole = runs.get(attempt, ({}, set(), False))
+        if not (wanted <= converged or whole):
+            found, converged, whole = runs[attempt] = _planned_run(
+                focal_plane, assignment, tolerance_deg, attempt, wanted)
         if wanted <= converged:
             return found
         for i, route in found.items():
@@ -76,27 +81,56 @@ def planned_routes(focal_plane: FocalPlane, assignment,
     return routes
 
 
-def _planned_run(focal_plane: FocalPlane, assignment, tolerance_deg: float, seed: int
-                 ) -> tuple[dict[int, np.ndarray], set[int]]:
-    """One run of the reverse planner: the routes of the positioners it moved to their
-    targets, and the set of those it brought (moved or not)."""
+class _Enough(Exception):
+    """A round of the planner brought every wanted positioner home: its routes."""
+
+    def __init__(self, routes: dict[int, np.ndarray], home: set[int]):
+        super().__init__(f"{len(home)} positioners home")
+        self.routes, self.home = routes, home
+
+
+def _planned_run(focal_plane: FocalPlane, assignment, tolerance_deg: float, seed: int,
+                 wanted: set[int]) -> tuple[dict[int, np.ndarray], set[int], bool]:
+    """One run of the reverse planner, stopped after the first round that brings every
+    ``wanted`` positioner home: the routes of the positioners it moved to their targets,
+    the set of those it brought (moved or not), and whether the run went to its end (a
+    stopped one may bring more positioners in its later rounds, the planning around the
+    stuck ones being their business)."""
     # imported here: the planner places what it gives up with the coordination supervisor,
     # which imports this module
     from models.hybrid import simulate
 
-    result = simulate(focal_plane, assignment, seed=seed, direction="reverse", record=True)
-    assert result.trajectory is not None       # (record=True keeps it)
     home = np.asarray(focal_plane.home_poses, dtype=float)
-    converged = np.flatnonzero(result.converged).tolist()
+
+    def observe(number: int, brought: np.ndarray, poses) -> None:
+        arrived = set(np.flatnonzero(brought).tolist())
+        if wanted <= arrived:
+            raise _Enough(_routes(poses, arrived, home, assignment, tolerance_deg), arrived)
+
+    try:
+        result = simulate(focal_plane, assignment, seed=seed, direction="reverse", record=True,
+                          on_round=observe)
+    except _Enough as enough:
+        return enough.routes, enough.home, False
+    assert result.trajectory is not None       # (record=True keeps it)
+    converged = set(np.flatnonzero(result.converged).tolist())
+    return _routes(result.trajectory, converged, home, assignment, tolerance_deg), converged, True
+
+
+def _routes(poses: np.ndarray, positioners: set[int], home: np.ndarray, assignment,
+            tolerance_deg: float) -> dict[int, np.ndarray]:
+    """The route of each of ``positioners`` that moves in ``poses`` (frames in forward
+    time, home to target): its polyline simplified within ``tolerance_deg``, its ends
+    exactly home and the target."""
     routes = {}
-    for i in converged:
-        poses = np.asarray(result.trajectory[:, i, :], dtype=float)
-        if np.abs(np.diff(poses, axis=0)).max(initial=0.0) == 0.0:
+    for i in sorted(positioners):
+        path = np.asarray(poses[:, i, :], dtype=float)
+        if np.abs(np.diff(path, axis=0)).max(initial=0.0) == 0.0:
             continue                                     # it never moved
-        points = np.array(shapely.LineString(poses).simplify(tolerance_deg).coords)
+        points = np.array(shapely.LineString(path).simplify(tolerance_deg).coords)
         points[0], points[-1] = home[i], assignment.poses[i]
         routes[i] = points
-    return routes, set(converged)
+    return routes
 
 
 def with_planned_routes(planned: dict[int, np.ndarray], positioners):

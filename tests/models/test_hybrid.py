@@ -196,3 +196,49 @@ def test_reverse_planning_of_colliding_final_poses_plans_what_it_can(n, seed):
     assert (result.converged | result.dropped == a.assigned).all()
     assert set(result.blocked) == set(np.flatnonzero(result.dropped).tolist())
     _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
+
+
+def _rounds_seen(plane, a, record=True, **options):
+    seen = []
+    result = simulate(plane, a, seed=0, direction="reverse", record=record,
+                      on_round=lambda k, home, poses: seen.append((k, home.copy(), poses)),
+                      **options)
+    return result, seen
+
+
+def test_each_reverse_round_is_observed_with_who_it_brought_home():
+    """7 positioners, seed 13: the reverse planner needs two rounds. Each is observed once,
+    in order; the last brings home every kept positioner not held; a round's poses take
+    whom it brought from home to their targets."""
+    from assignment.scenarios import fully_assigned
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=13)
+    result, seen = _rounds_seen(plane, a)
+    assert result.rounds == 2 and [k for k, _, _ in seen] == [1, 2]
+    assert np.array_equal(seen[-1][1], result.converged & ~result.held & ~result.placed)
+    assert not seen[0][1].all()
+    home = np.asarray(plane.home_poses, float)
+    for _, brought, poses in seen:
+        assert poses.ndim == 3 and poses.shape[1:] == (7, 2)
+        assert np.allclose(poses[0, brought], home[brought], atol=0.01)   # (1 µm of the ferrule)
+        assert np.array_equal(poses[-1, brought], np.asarray(a.poses, float)[brought])
+    _, unrecorded = _rounds_seen(plane, a, record=False)
+    assert [p for _, _, p in unrecorded] == [None, None]
+    assert all(np.array_equal(x[1], y[1]) for x, y in zip(seen, unrecorded))
+
+
+def test_an_error_of_the_round_observer_stops_the_planner():
+    from assignment.scenarios import fully_assigned
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=13)
+    calls = []
+
+    def stop(k, home, poses):
+        calls.append(k)
+        raise LookupError("enough")
+
+    with pytest.raises(LookupError, match="enough"):
+        simulate(plane, a, direction="reverse", on_round=stop)
+    assert calls == [1]
+    with pytest.raises(ValueError, match="on_round observes the rounds of direction='reverse'"):
+        simulate(plane, a, on_round=stop)

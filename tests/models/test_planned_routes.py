@@ -89,6 +89,34 @@ def test_the_planner_is_run_again_until_it_brings_the_wanted_positioners_once_ea
         planned_routes(plane, a, attempts=0)
 
 
+def test_a_run_stops_at_the_first_round_that_brings_the_wanted_positioners():
+    """7 positioners, seed 13: the planner's run of seed 0 takes two rounds. Wanting one
+    that the first round brings, the run stops there with that round's path; wanting one
+    that only the second brings, it is made again up to that round, and gives what a fresh
+    call gives."""
+    from models import planned_routes as module
+    from models.hybrid import simulate
+    plane = hex_focal_plane(7)
+    _, a = fully_assigned(plane, seed=13)
+    rounds = []
+    simulate(plane, a, seed=0, direction="reverse", record=True,
+             on_round=lambda k, home, poses: rounds.append((set(np.flatnonzero(home).tolist()),
+                                                            poses)))
+    (first, poses), (second, _) = rounds
+    early, late = min(first), min(second - first)
+    runs: dict = {}
+    stopped = planned_routes(plane, a, positioners=[early], runs=runs)
+    assert runs[0][1:] == (first, False)
+    home = np.asarray(plane.home_poses, float)
+    assert stopped.keys() == module._routes(poses, first, home, a, 1.0).keys()
+    assert np.array_equal(stopped[early], module._routes(poses, {early}, home, a, 1.0)[early])
+    both = planned_routes(plane, a, positioners=[early, late], runs=runs)
+    assert runs[0][1:] == (second, False) and {early, late} <= set(both)
+    fresh = planned_routes(plane, a, positioners=[early, late])
+    assert both.keys() == fresh.keys()
+    assert all(np.array_equal(both[i], fresh[i]) for i in fresh)
+
+
 def test_the_planned_pass_reuses_only_what_did_not_change():
     plane = hex_focal_plane(7)
     _, a = fully_assigned(plane, seed=17)
