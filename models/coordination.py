@@ -501,7 +501,9 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
     route more for their positioners (:func:`_fewest_planned`, :func:`_blocked_positioners`),
     and the synthesis again — again while it finds such positioners without a planned route
     (a pass stopped by a blocking pair never synthesized the components, whose own blocking
-    sets show only in the next)."""
+    sets show only in the next). A pass plans only its new positioners, and a route once
+    given stays: a pair that a route freed stays freed (a run made again up to a later
+    round could have given the same positioner another path)."""
     if routes != "planned":
         raise ValueError(f"routes must be a dict, a function or 'planned', got {routes!r}")
     if options["model"] != "routes":
@@ -512,13 +514,15 @@ def _with_planned_routes(focal_plane, assignment, routes: str, still_poses,
                          "still_poses cannot be given")
     result = _coordination(focal_plane, assignment, None, None, options)
     given: set[int] = set()          # the positioners with a planned route
+    kept: dict[int, np.ndarray] = {}   # their routes: once given, a route stays
     runs: dict = {}                  # the planner's runs, by seed: each made once
     while new := _blocked_positioners(result, given) - given:
-        planned = planned_routes(focal_plane, assignment, positioners=sorted(given | new),
-                                 runs=runs)
+        planned = {**planned_routes(focal_plane, assignment, positioners=sorted(new),
+                                    runs=runs), **kept}
         given |= _fewest_planned(focal_plane, assignment, result, planned, new, given,
                                  options)
-        result = _coordination(focal_plane, assignment, with_planned_routes(planned, given),
+        kept = {i: planned[i] for i in given if i in planned}
+        result = _coordination(focal_plane, assignment, with_planned_routes(kept, given),
                                None, options, previous=result)
     return result
 

@@ -117,6 +117,46 @@ def test_a_run_stops_at_the_first_round_that_brings_the_wanted_positioners():
     assert all(np.array_equal(both[i], fresh[i]) for i in fresh)
 
 
+def test_a_planned_route_once_given_stays_in_the_later_passes():
+    """19 positioners, seed 5, 30°: the first planned pass gives 6 its route, the second
+    plans others. Were the planner to find 6 another path then (a run made again up to a
+    later round can), 6 keeps the route it was given, and the new ones take theirs."""
+    from models import coordination
+    plane = hex_focal_plane(19)
+    _, a = fully_assigned(plane, seed=5)
+    real = coordination.planned_routes
+    asked: list[list[int]] = []
+
+    def replanned(*args, **kwargs):
+        asked.append(sorted(kwargs["positioners"]))
+        found = real(*args, **kwargs)
+        if len(asked) > 1:     # the later call's paths differ for everyone it brings
+            found = {i: np.array([route[0], route[-1]]) for i, route in found.items()}
+        return found
+
+    passes = []
+    recorded = coordination._coordination
+
+    def record(*args, **kwargs):
+        passes.append(args[2])
+        return recorded(*args, **kwargs)
+
+    with mock.patch.object(coordination, "planned_routes", replanned), \
+            mock.patch.object(coordination, "_coordination", record):
+        coordination_supervisor(plane, a, resolution_deg=30, model="routes", engine="auto",
+                                routes="planned")
+    assert len(asked) >= 2 and 6 not in asked[1] and len(passes) == len(asked) + 1
+    home = np.asarray(plane.home_poses, float)
+
+    def routes_of(routes, i):
+        return routes(i, home[i], np.asarray(a.poses[i], float))
+
+    first = routes_of(passes[1], 6)[-1]          # (its three default routes, then this)
+    assert len(first) > 2 and np.array_equal(routes_of(passes[-1], 6)[-1], first)
+    later = [i for i in asked[1] if len(routes_of(passes[2], i)) == 4]
+    assert later and all(len(routes_of(passes[2], i)[-1]) == 2 for i in later)
+
+
 def test_the_planned_pass_reuses_only_what_did_not_change():
     plane = hex_focal_plane(7)
     _, a = fully_assigned(plane, seed=17)
