@@ -28,6 +28,7 @@ distance, ``D`` the avoidance distance, ``e = q − q_target`` in degrees):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -97,6 +98,11 @@ def _check_numbers(positive: dict, non_negative: dict) -> None:
             raise ValueError(f"{name} must be a {kind} finite number, got {value!r}")
 
 
+RoundObserver = Callable[[int, np.ndarray, "np.ndarray | None"], None]
+"""``simulate(…, on_round=)``: called with a reverse round's number, who it brought home and
+its poses (with ``record``)."""
+
+
 def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              t_max: float = 30.0, priorities=None, priority_layer: bool = True, seed=None,
              tolerance_mm: float | None = None, attraction_gain: float = 40.0,
@@ -105,7 +111,7 @@ def simulate(focal_plane: FocalPlane, assignment, *, dt: float | None = None,
              deadlock_window_s: float = 1.0,
              escape_s: float = 2.0, direction: str = "forward", approach: str | None = None,
              free_positioners: str = "yield", record: bool = False,
-             on_round=None) -> HybridResult:
+             on_round: RoundObserver | None = None) -> HybridResult:
     """Simulate hybrid coordination of every assigned positioner from home to its target.
 
     Parameters
@@ -402,7 +408,7 @@ _REVERSE_TOLERANCE_MM = 1e-3   # "home" in a reverse plan: the forward plan star
 
 
 def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, record,
-                    on_round=None):
+                    on_round: RoundObserver | None = None):
     """Plan from the targets to home until every kept positioner gets home or is held.
 
     A positioner stuck once is retried ahead of its neighbours by the other approach; stuck
@@ -438,7 +444,7 @@ def _reverse_rounds(focal_plane, home, target, assigned, rank, field, t_max, rec
                    switched=promoted)
         if on_round is not None:
             on_round(rounds, moving & run.arrived,
-                     np.array(run.trajectory[::-1]) if record else None)
+                     None if run.trajectory is None else np.array(run.trajectory[::-1]))
         stuck = moving & ~run.arrived
         astray = free & ~run.at_goal
         if not stuck.any() and not astray.any():

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assignment import Assignment, assign, resolve_final_collisions
+from assignment.scenarios import fully_assigned
 from models import FocalPlane, Targets, hex_focal_plane, joint_speeds_deg_s, random_targets
 from models.geometry import clearance, forward_kinematics
 from models.hybrid import simulate
@@ -198,11 +199,10 @@ def test_reverse_planning_of_colliding_final_poses_plans_what_it_can(n, seed):
     _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
 
 
-def _rounds_seen(plane, a, record=True, **options):
+def _rounds_seen(plane, a, record=True):
     seen = []
     result = simulate(plane, a, seed=0, direction="reverse", record=record,
-                      on_round=lambda k, home, poses: seen.append((k, home.copy(), poses)),
-                      **options)
+                      on_round=lambda k, home, poses: seen.append((k, home.copy(), poses)))
     return result, seen
 
 
@@ -210,7 +210,6 @@ def test_each_reverse_round_is_observed_with_who_it_brought_home():
     """7 positioners, seed 13: the reverse planner needs two rounds. Each is observed once,
     in order; the last brings home every kept positioner not held; a round's poses take
     whom it brought from home to their targets."""
-    from assignment.scenarios import fully_assigned
     plane = hex_focal_plane(7)
     _, a = fully_assigned(plane, seed=13)
     result, seen = _rounds_seen(plane, a)
@@ -228,7 +227,6 @@ def test_each_reverse_round_is_observed_with_who_it_brought_home():
 
 
 def test_an_error_of_the_round_observer_stops_the_planner():
-    from assignment.scenarios import fully_assigned
     plane = hex_focal_plane(7)
     _, a = fully_assigned(plane, seed=13)
     calls = []
