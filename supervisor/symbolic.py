@@ -498,15 +498,17 @@ class SymbolicSupervisor:
         states are reachable: in the supervisor). None if an unrolling fails."""
         p = self._problem
         bdd, enc = p.bdd, p.enc
-        sets = [p.init] + [reached for _, _, reached in self._history]
+        sets = [p.init] + [entry[2] for entry in self._history]
         state = self._pick(p.marked & self._set)
         t = self._first_holding(sets, state)
         steps = []
         while t > 0:
-            x, relation, _ = self._history[t - 1]
+            x, relation, _, closed = self._history[t - 1]
             group = p.groups[x]
             cube = bdd.cube(enc.assignment(state))
-            sources = _preimage(bdd, enc, group.components, relation, cube) & sets[t - 1]
+            sources = self._visit_sources(group, relation, closed, cube, sets[t - 1], sets[t])
+            if sources is None:
+                return None
             state = self._pick(sources)
             steps.append((state, group, cube))
             t = self._first_holding(sets[:t], state)
@@ -517,6 +519,24 @@ class SymbolicSupervisor:
                 return None
             events += walked[1]
         return events
+
+    def _visit_sources(self, group: _Group, relation, closed: bool, target, before, after):
+        """The states of ``before`` from which the group's moves of one visit lead to the
+        states ``target`` (of ``after``, the set the visit left): one preimage through a
+        closed relation, else preimages back through ``after`` until one meets ``before``
+        (at most as many as the group has local states). None if none does."""
+        p = self._problem
+        bdd, enc = p.bdd, p.enc
+        back = target
+        while True:
+            earlier = _preimage(bdd, enc, group.components, relation, back)
+            sources = earlier & before
+            if sources != bdd.false:
+                return sources
+            wider = back | (earlier & after)
+            if closed or wider == back:
+                return None
+            back = wider
 
     def _pick(self, u) -> tuple:
         """One state of the (non-empty) BDD ``u``."""
@@ -993,7 +1013,11 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         rounds instead of 7, 45 s instead of 70 s); a group saturated since the last
         addition is not stepped again, and the search stops when all are.
         (Stepping from the whole set, not from the states added since the group's last turn:
-        the smaller sets make larger BDDs, 30 % slower at 19 positioners.)"""
+        the smaller sets make larger BDDs, 30 % slower at 19 positioners.) ``history``:
+        after each visit that added states, its group, relation, the set so far and
+        whether the relation is closed — one entry per visit, not per step: the sets after
+        each of the 100-odd single steps of one group of a 110-positioner component held
+        20 M nodes where the search itself needed 2 M (docs/symbolic.md)."""
         reached = start if within is None else start & within
         one_step = closed if closed is not None else [False] * len(groups)
         visits = [(x, g, relation, jumps) for x, (g, relation, jumps)
@@ -1013,11 +1037,11 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                         break
                     reached |= frontier
                     added = True
-                    if history is not None:
-                        history.append((x, relation, reached))
                     check("searching the state space")
                     if jumps:
                         break
+                if added and history is not None:   # one entry per visit, not per step
+                    history.append((x, relation, reached, jumps))
                 since = {x} if added else since | {x}
                 if len(since) == len(visits):
                     break

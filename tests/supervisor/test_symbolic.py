@@ -385,3 +385,18 @@ def test_transitions_are_counted_on_first_use_and_out_of_memory_is_a_node_limit(
     monkeypatch.setattr(again, "_count_transitions", exhausted)
     with pytest.raises(NodeLimitError, match="while counting the transitions"):
         _ = again.n_transitions
+
+
+def test_the_search_keeps_one_set_per_visit_and_retraces_a_visit_of_many_steps():
+    """A group whose relation is not closed steps one move at a time; the search keeps the
+    set after each visit, not after each step, and the string retraced through a visit of
+    20 steps is accepted."""
+    n = 20
+    chain = Automaton.from_transitions([(i, f"a{i}", i + 1) for i in range(n)], 0, [n],
+                                       controllable=[f"a{i}" for i in range(n)])
+    toggle = Automaton.from_transitions([(0, "b", 1)], 0, [1], controllable=["b"])
+    sup = symbolic_supcon([chain, toggle], [])
+    assert sup.n_states == (n + 1) * 2
+    assert len(sup._history) == 2                   # one visit of each group
+    word = sup._retraced_string()
+    assert word is not None and sup.accepts(word) and len(word) == n + 1
