@@ -858,6 +858,8 @@ def _split_pairs(pairs: list[tuple[Any, bool]]) -> tuple[list[Any], list[bool]]:
     return [p[0] for p in pairs], [p[1] for p in pairs]
 
 
+_PARTIAL_CLOSURES = True
+
 _CHECK_INTERVAL_S = 0.25
 """Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
 
@@ -999,7 +1001,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             if longer == closed:
                 return closed, True
             if longer.dag_size > limit:
-                return relation, False
+                return (closed if _PARTIAL_CLOSURES else relation), False
             closed = longer
 
     def saturate(start, step, relations, within=None, closed=None, history=None):

@@ -62,13 +62,13 @@ def test_symbolic_equals_explicit_on_random_automata(case):
 
 
 @settings(max_examples=80, deadline=None)
-@given(plant_and_spec(), st.sampled_from(["always", "never", "given up"]),
+@given(plant_and_spec(), st.sampled_from(["always", "never", "given up", "partly"]),
        st.integers(1, 3))
 def test_relations_closed_or_left_unclosed_give_the_same_supervisor(case, how, copies):
     """The searches jump through a group's closed relation where it is taken (here on
     every problem, however few its groups), and step through its own relation where its
-    closure is not taken (too many bits) or given up (it grew too big): the same supervisor
-    every way."""
+    closure is not taken (too many bits) or given up at once (it grew too big), or
+    through its last squaring below the limit: the same supervisor every way."""
     from supervisor import symbolic
 
     plant, spec = case
@@ -79,6 +79,9 @@ def test_relations_closed_or_left_unclosed_give_the_same_supervisor(case, how, c
             patch.setattr(symbolic, "_CLOSE_UP_TO_BITS", 0)
         elif how == "given up":
             patch.setattr(symbolic, "_CLOSURE_GROWTH", 0)
+        elif how == "partly":
+            patch.setattr(symbolic, "_CLOSURE_FLOOR", 0)
+            patch.setattr(symbolic, "_CLOSURE_GROWTH", 2)
         assert_same(symbolic_supcon(plants, spec), supcon(plants, spec))
 
 
@@ -400,3 +403,38 @@ def test_the_search_keeps_one_set_per_visit_and_retraces_a_visit_of_many_steps()
     assert len(sup._history) == 2                   # one visit of each group
     word = sup._retraced_string()
     assert word is not None and sup.accepts(word) and len(word) == n + 1
+
+
+@pytest.mark.parametrize("growth", [0, 2, 3, 100])
+def test_a_closure_past_its_limit_keeps_its_last_squaring(growth):
+    """A chain of 64 states through scrambled codes, whose closure outgrows twice or three
+    times its relation: the searches step through the last squaring below the limit (moves
+    of up to 2^k steps), fewer images than through the relation itself, the same
+    supervisor, and a retraced string that is accepted."""
+    from supervisor import symbolic
+
+    n = 64
+    codes = np.random.default_rng(1).permutation(n)
+    chain = Automaton.from_transitions(
+        [(int(codes[i]), f"a{i}", int(codes[i + 1])) for i in range(n - 1)], int(codes[0]),
+        [int(codes[-1])], controllable=[f"a{i}" for i in range(n - 1)])
+    toggle = Automaton.from_transitions([(0, "b", 1)], 0, [1], controllable=["b"])
+    images = {}
+    for partial in (False, True):
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(symbolic, "_CLOSE_FROM_GROUPS", 0)
+            patch.setattr(symbolic, "_CLOSURE_FLOOR", 0)
+            patch.setattr(symbolic, "_CLOSURE_GROWTH", growth)
+            patch.setattr(symbolic, "_PARTIAL_CLOSURES", partial)
+            calls = []
+            image = symbolic._image
+            patch.setattr(symbolic, "_image", lambda *a: calls.append(1) or image(*a))
+            sup = symbolic_supcon([chain, toggle], [])
+            assert sup.n_states == 2 * n
+            word = sup._retraced_string()
+            assert word is not None and sup.accepts(word) and len(word) == n
+            images[partial] = len(calls)
+    if growth in (2, 3):
+        assert images[True] < images[False]
+    else:                    # given up at once, or closed: nothing kept in between
+        assert images[True] == images[False]
