@@ -859,6 +859,9 @@ def _split_pairs(pairs: list[tuple[Any, bool]]) -> tuple[list[Any], list[bool]]:
 
 
 _PARTIAL_CLOSURES = True
+"""A closure stopped at its size limit keeps its last squaring (moves of up to 2^k steps)
+for the searches, rather than the relation itself: a group whose closure is given up no
+longer steps its chain one move at a time (docs/symbolic.md, "Partial closures")."""
 
 _CHECK_INTERVAL_S = 0.25
 """Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
@@ -982,8 +985,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         """The transitive closure of a group's relation (the neighbours it depends on held
         fixed), by repeated squaring through the middle copy ``z`` of the group's bits, and
         whether it was closed: a closure that outgrows ``_CLOSURE_GROWTH`` times the
-        relation (a group over many bits, such as one monolithic plant) is given up, and
-        the searches step through the relation itself."""
+        relation (a group over many bits, such as one monolithic plant) is stopped, and
+        the searches step through its last squaring below that size."""
         if relation == bdd.false:
             return relation, True
         if (len(groups) < _CLOSE_FROM_GROUPS
