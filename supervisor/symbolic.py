@@ -26,7 +26,7 @@ from collections import defaultdict
 from collections.abc import Callable, Sequence
 from contextlib import contextmanager
 from functools import cached_property
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -203,6 +203,17 @@ class _Group:
         self.relation = relation
         self.uncontrollable = uncontrollable_relation
         self.events = events
+
+
+class _Visit(NamedTuple):
+    """One visit of a group in the search that grew the reachable set, kept for the
+    retraced string: the group (its index), the relation it stepped through, the set
+    after the visit and whether that relation is closed (one step per visit)."""
+
+    group: int
+    relation: Any
+    reached: Any
+    closed: bool
 
 
 class _Problem:
@@ -498,15 +509,16 @@ class SymbolicSupervisor:
         states are reachable: in the supervisor). None if an unrolling fails."""
         p = self._problem
         bdd, enc = p.bdd, p.enc
-        sets = [p.init] + [entry[2] for entry in self._history]
+        sets = [p.init] + [visit.reached for visit in self._history]
         state = self._pick(p.marked & self._set)
         t = self._first_holding(sets, state)
         steps = []
         while t > 0:
-            x, relation, _, closed = self._history[t - 1]
-            group = p.groups[x]
+            visit = self._history[t - 1]
+            group = p.groups[visit.group]
             cube = bdd.cube(enc.assignment(state))
-            sources = self._visit_sources(group, relation, closed, cube, sets[t - 1], sets[t])
+            sources = self._visit_sources(group, visit.relation, visit.closed, cube,
+                                          sets[t - 1], sets[t])
             if sources is None:
                 return None
             state = self._pick(sources)
@@ -1046,7 +1058,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                     if jumps:
                         break
                 if added and history is not None:   # one entry per visit, not per step
-                    history.append((x, relation, reached, jumps))
+                    history.append(_Visit(x, relation, reached, jumps))
                 since = {x} if added else since | {x}
                 if len(since) == len(visits):
                     break
@@ -1077,7 +1089,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
 
     if init_excluded:
         return SymbolicSupervisor(problem, bdd.false, time.perf_counter() - started)
-    history: list = []       # how the search grew the reachable set: the plan's guide
+    history: list[_Visit] = []       # how the search grew the reachable set: the plan's guide
     reach = saturate(init, _image, closed_every, closed=every_closed,  # valid, never excluded
                      history=history)
     if goal == "reversible" and (reach & marked) == bdd.false:
