@@ -870,11 +870,6 @@ def _split_pairs(pairs: list[tuple[Any, bool]]) -> tuple[list[Any], list[bool]]:
     return [p[0] for p in pairs], [p[1] for p in pairs]
 
 
-_PARTIAL_CLOSURES = True
-"""A closure stopped at its size limit keeps its last squaring (moves of up to 2^k steps)
-for the searches, rather than the relation itself: a group whose closure is given up no
-longer steps its chain one move at a time (docs/symbolic.md, "Partial closures")."""
-
 _CHECK_INTERVAL_S = 0.25
 """Count the nodes at least this often while the BDDs grow (a count is a pass over them)."""
 
@@ -1016,7 +1011,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             if longer == closed:
                 return closed, True
             if longer.dag_size > limit:
-                return (closed if _PARTIAL_CLOSURES else relation), False
+                return closed, False     # its last squaring: moves of up to 2^k steps
             closed = longer
 
     def saturate(start, step, relations, within=None, closed=None, history=None):

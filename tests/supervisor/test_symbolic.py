@@ -405,12 +405,11 @@ def test_the_search_keeps_one_set_per_visit_and_retraces_a_visit_of_many_steps()
     assert word is not None and sup.accepts(word) and len(word) == n + 1
 
 
-@pytest.mark.parametrize("growth", [0, 2, 3, 100])
-def test_a_closure_past_its_limit_keeps_its_last_squaring(growth):
-    """A chain of 64 states through scrambled codes, whose closure outgrows twice or three
-    times its relation: the searches step through the last squaring below the limit (moves
-    of up to 2^k steps), fewer images than through the relation itself, the same
-    supervisor, and a retraced string that is accepted."""
+def test_a_closure_past_its_limit_keeps_its_last_squaring():
+    """A chain of 64 states through scrambled codes. Its closure given up at once (growth
+    0: the bare relation), stopped at twice or three times its relation (the last squaring
+    below the limit, moves of up to 2^k steps), or taken whole: the larger the limit, the
+    fewer images; the same supervisor, and a retraced string that is accepted, every way."""
     from supervisor import symbolic
 
     n = 64
@@ -420,12 +419,11 @@ def test_a_closure_past_its_limit_keeps_its_last_squaring(growth):
         [int(codes[-1])], controllable=[f"a{i}" for i in range(n - 1)])
     toggle = Automaton.from_transitions([(0, "b", 1)], 0, [1], controllable=["b"])
     images = {}
-    for partial in (False, True):
+    for growth in (0, 2, 3, 100):
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(symbolic, "_CLOSE_FROM_GROUPS", 0)
             patch.setattr(symbolic, "_CLOSURE_FLOOR", 0)
             patch.setattr(symbolic, "_CLOSURE_GROWTH", growth)
-            patch.setattr(symbolic, "_PARTIAL_CLOSURES", partial)
             calls = []
             image = symbolic._image
             patch.setattr(symbolic, "_image", lambda *a: calls.append(1) or image(*a))
@@ -433,8 +431,5 @@ def test_a_closure_past_its_limit_keeps_its_last_squaring(growth):
             assert sup.n_states == 2 * n
             word = sup._retraced_string()
             assert word is not None and sup.accepts(word) and len(word) == n
-            images[partial] = len(calls)
-    if growth in (2, 3):
-        assert images[True] < images[False]
-    else:                    # given up at once, or closed: nothing kept in between
-        assert images[True] == images[False]
+            images[growth] = len(calls)
+    assert images[0] > images[2] > images[3] > images[100]
