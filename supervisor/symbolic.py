@@ -821,16 +821,27 @@ def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal,
 @contextmanager
 def _out_of_memory_as_node_limit(memory: int, nodes: Callable[[], int],
                                  where: Callable[[], str]):
-    """Running out of ``memory`` inside (CUDD's cap, which dd reports as a NULL result, or
-    Python's MemoryError) as a :class:`NodeLimitError` saying where, with ``nodes()`` the
-    nodes then."""
+    """Running out of ``memory`` inside (CUDD's cap, which dd reports as a NULL result —
+    a ``ValueError`` from some operations, a ``RuntimeError`` from others, such as the
+    renaming's "compose failed" — or Python's MemoryError) as a :class:`NodeLimitError`
+    saying where, with ``nodes()`` the nodes then."""
     try:
         yield
-    except (MemoryError, ValueError) as error:
-        if isinstance(error, ValueError) and "NULL" not in str(error):
+    except (MemoryError, ValueError, RuntimeError) as error:
+        if not isinstance(error, MemoryError) and not any(
+                message in str(error) for message in _NULL_RESULTS[type(error)]):
             raise
         raise NodeLimitError(nodes(), memory // _NODE_BYTES, where(),
                              reason=f"memory budget {format_size(memory)}") from None
+
+
+_NULL_RESULTS = {
+    ValueError: ("NULL",),
+    RuntimeError: ("compose failed", "cofactor failed", "variable swap failed",
+                   "out of memory"),
+}
+"""How dd 0.6 words a CUDD operation that returned NULL (its memory cap reached), by the
+exception it raises."""
 
 
 def _nodes(progress: dict) -> int:
@@ -1014,47 +1025,72 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                 return closed, False     # its last squaring: moves of up to 2^k steps
             closed = longer
 
+    # which groups a group's moves can enable or disable: those that read or move its
+    # components, or move a component it reads (the others' moves commute with its own)
+    of_var = {n: k for k in range(len(components)) for copy in (enc.x, enc.y, enc.z)
+              for n in copy[k]}
+    reads = [{of_var[n] for n in bdd.support(g.relation)} | set(g.components) for g in groups]
+    dependents = [{j for j, other in enumerate(groups)
+                   if reads[j] & set(g.components) or reads[i] & set(other.components)}
+                  for i, g in enumerate(groups)]
+    # the top of each group's relation in the order: the deepest groups are saturated first
+    top = [min((enc.level_of[n] for n in bdd.support(g.relation)), default=0) for g in groups]
+
     def saturate(start, step, relations, within=None, closed=None, history=None):
         """Everything reached from ``start`` by ``step`` (image or preimage) through the
         groups' relations, inside ``within`` if given: each group is saturated in turn (its
         local fixpoint before the next group) until every group has been saturated since
-        the last one that added states. ``closed``: per group, whether its relation is
-        closed transitively, so that one step reaches its local fixpoint. Rounds go through
-        the groups in variable order and back again: what a round adds at one end of the
-        order reaches the other end in the next round instead of two (37 positioners: 6
-        rounds instead of 7, 45 s instead of 70 s); a group saturated since the last
-        addition is not stepped again, and the search stops when all are.
-        (Stepping from the whole set, not from the states added since the group's last turn:
-        the smaller sets make larger BDDs, 30 % slower at 19 positioners.) ``history``:
-        after each visit that added states, its group, relation, the set so far and
-        whether the relation is closed — one entry per visit, not per step: the sets after
-        each of the 100-odd single steps of one group of a 110-positioner component held
-        20 M nodes where the search itself needed 2 M (docs/symbolic.md)."""
+        the last change of a group it depends on. ``closed``: per group, whether its
+        relation is closed transitively, so that one step reaches its local fixpoint; it is
+        given only where steps of groups that do not read each other's components commute
+        (unrestricted, or inside a set closed under every move), and then the search goes
+        as saturation does, deepest first: the next group is always the deepest (by the
+        top of its relation in the order) of those to saturate, and a group that added
+        states puts back only its dependents. The sets met then stay saturated below the
+        group that works, which keeps their BDDs small (37-positioner components 0.32–1.0×
+        the time of the sweeps below, docs/symbolic.md). Elsewhere rounds go through the
+        groups in variable order and back again, and an addition puts back every group.
+        ``history``: after each visit that added states, its group, relation, the set so
+        far and whether the relation is closed — one entry per visit, not per step: the
+        sets after each of the 100-odd single steps of one group of a 110-positioner
+        component held 20 M nodes where the search itself needed 2 M (docs/symbolic.md)."""
         reached = start if within is None else start & within
         one_step = closed if closed is not None else [False] * len(groups)
         visits = [(x, g, relation, jumps) for x, (g, relation, jumps)
                   in enumerate(zip(groups, relations, one_step)) if relation != bdd.false]
-        since: set[int] = set()   # the groups saturated since the last one that added
+
+        def visit(x, g, relation, jumps) -> bool:
+            nonlocal reached
+            added = False
+            frontier = reached
+            while True:
+                frontier = step(bdd, enc, g.components, relation, frontier) & ~reached
+                if within is not None:
+                    frontier &= within
+                if frontier == bdd.false:
+                    break
+                reached |= frontier
+                added = True
+                check("searching the state space")
+                if jumps:
+                    break
+            if added and history is not None:   # one entry per visit, not per step
+                history.append(_Visit(x, relation, reached, jumps))
+            return added
+
+        since: set[int] = set()   # the groups saturated since the last change they depend on
+        if closed is not None:
+            deepest = sorted(visits, key=lambda v: -top[v[0]])
+            while (chosen := next((v for v in deepest if v[0] not in since), None)):
+                if visit(*chosen):
+                    since -= dependents[chosen[0]]
+                since.add(chosen[0])
+            return reached
         while len(since) < len(visits):
-            for x, g, relation, jumps in visits:
-                if x in since:
+            for chosen in visits:
+                if chosen[0] in since:
                     continue
-                added = False
-                frontier = reached
-                while True:
-                    frontier = step(bdd, enc, g.components, relation, frontier) & ~reached
-                    if within is not None:
-                        frontier &= within
-                    if frontier == bdd.false:
-                        break
-                    reached |= frontier
-                    added = True
-                    check("searching the state space")
-                    if jumps:
-                        break
-                if added and history is not None:   # one entry per visit, not per step
-                    history.append(_Visit(x, relation, reached, jumps))
-                since = {x} if added else since | {x}
+                since = {chosen[0]} if visit(*chosen) else since | {chosen[0]}
                 if len(since) == len(visits):
                     break
             visits.reverse()

@@ -433,3 +433,46 @@ def test_a_closure_past_its_limit_keeps_its_last_squaring():
             assert word is not None and sup.accepts(word) and len(word) == n
             images[growth] = len(calls)
     assert images[0] > images[2] > images[3] > images[100]
+
+
+def test_groups_that_do_not_read_each_other_are_saturated_once_deepest_first():
+    """Twelve chains that share nothing: the search saturates each group once, the deepest
+    first, and stepping one does not put the others back (the rounds of sweeps took one
+    confirming image of every other group after the last addition: 23 images)."""
+    from supervisor import symbolic
+
+    n = 12
+    chains = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 2)], 0, [2],
+                                         controllable=[f"a{k}", f"b{k}"]) for k in range(n)]
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(symbolic, "_CLOSE_FROM_GROUPS", 0)
+        calls = []
+        image = symbolic._image
+        patch.setattr(symbolic, "_image", lambda *a: calls.append(1) or image(*a))
+        sup = symbolic_supcon(chains, [])
+    assert sup.n_states == 3 ** n
+    assert len(calls) == n                      # one closed step of each group
+    assert [visit.group for visit in sup._history] == list(range(n))[::-1]
+
+
+@pytest.mark.parametrize("error, limit", [
+    (RuntimeError("compose failed"), True),           # dd's let past CUDD's memory cap
+    (RuntimeError("CUDD appears to have run out of memory."), True),
+    (ValueError("NULL result"), True),
+    (MemoryError(), True),
+    (RuntimeError("some other failure"), False),
+    (ValueError("a bad argument"), False),
+])
+def test_cudd_out_of_memory_in_any_words_is_a_node_limit(error, limit):
+    from supervisor.symbolic import _out_of_memory_as_node_limit
+
+    def fail():
+        with _out_of_memory_as_node_limit(1 << 24, lambda: 7, lambda: "renaming"):
+            raise error
+
+    if limit:
+        with pytest.raises(NodeLimitError, match="memory budget 16 MiB"):
+            fail()
+    else:
+        with pytest.raises(type(error), match=str(error)):
+            fail()
