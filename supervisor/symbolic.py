@@ -828,8 +828,7 @@ def _out_of_memory_as_node_limit(memory: int, nodes: Callable[[], int],
     try:
         yield
     except (MemoryError, ValueError, RuntimeError) as error:
-        if not isinstance(error, MemoryError) and not any(
-                message in str(error) for message in _NULL_RESULTS[type(error)]):
+        if not isinstance(error, MemoryError) and not _null_result(error):
             raise
         raise NodeLimitError(nodes(), memory // _NODE_BYTES, where(),
                              reason=f"memory budget {format_size(memory)}") from None
@@ -842,6 +841,13 @@ _NULL_RESULTS = {
 }
 """How dd 0.6 words a CUDD operation that returned NULL (its memory cap reached), by the
 exception it raises."""
+
+
+def _null_result(error: Exception) -> bool:
+    """Whether ``error`` is dd's word for a NULL result (not, say, a limit of ours: a
+    :class:`StateLimitError` is a ``RuntimeError`` too)."""
+    return type(error) in _NULL_RESULTS and any(message in str(error)
+                                                 for message in _NULL_RESULTS[type(error)])
 
 
 def _nodes(progress: dict) -> int:

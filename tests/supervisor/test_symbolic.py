@@ -476,3 +476,11 @@ def test_cudd_out_of_memory_in_any_words_is_a_node_limit(error, limit):
     else:
         with pytest.raises(type(error), match=str(error)):
             fail()
+
+
+def test_our_own_limit_inside_the_memory_guard_passes_through():
+    from supervisor.symbolic import _out_of_memory_as_node_limit
+
+    with pytest.raises(NodeLimitError, match="max_nodes=10"):
+        with _out_of_memory_as_node_limit(1 << 24, lambda: 7, lambda: "renaming"):
+            raise NodeLimitError(61, 10, "closing a relation")
