@@ -1054,7 +1054,9 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         top of its relation in the order) of those to saturate, and a group that added
         states puts back only its dependents. The sets met then stay saturated below the
         group that works, which keeps their BDDs small (37-positioner components 0.32–1.0×
-        the time of the sweeps below, docs/symbolic.md). Elsewhere rounds go through the
+        the time of the sweeps below, docs/symbolic.md); with fewer groups than
+        ``_CLOSE_FROM_GROUPS`` its extra images cost more than they save, and the search
+        sweeps as elsewhere. Elsewhere rounds go through the
         groups in variable order and back again, and an addition puts back every group.
         ``history``: after each visit that added states, its group, relation, the set so
         far and whether the relation is closed — one entry per visit, not per step: the
@@ -1085,7 +1087,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             return added
 
         since: set[int] = set()   # the groups saturated since the last change they depend on
-        if closed is not None:
+        if closed is not None and len(groups) >= _CLOSE_FROM_GROUPS:
             deepest = sorted(visits, key=lambda v: -top[v[0]])
             while (chosen := next((v for v in deepest if v[0] not in since), None)):
                 if visit(*chosen):

@@ -484,3 +484,17 @@ def test_our_own_limit_inside_the_memory_guard_passes_through():
     with pytest.raises(NodeLimitError, match="max_nodes=10"):
         with _out_of_memory_as_node_limit(1 << 24, lambda: 7, lambda: "renaming"):
             raise NodeLimitError(61, 10, "closing a relation")
+
+
+def test_below_the_closing_threshold_the_search_sweeps_in_variable_order():
+    """Fewer groups than ``_CLOSE_FROM_GROUPS``: no closures, and the search sweeps from the
+    top of the order down (deepest first cost more images than it saved there: the slowest
+    random cases took 1.5-1.8x as long)."""
+    from supervisor import symbolic
+
+    n = symbolic._CLOSE_FROM_GROUPS - 1
+    chains = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 2)], 0, [2],
+                                         controllable=[f"a{k}", f"b{k}"]) for k in range(n)]
+    sup = symbolic_supcon(chains, [])
+    assert sup.n_states == 3 ** n
+    assert [visit.group for visit in sup._history] == list(range(n))
