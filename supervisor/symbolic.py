@@ -1035,12 +1035,13 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
     # components, or move a component it reads (the others' moves commute with its own)
     of_var = {n: k for k in range(len(components)) for copy in (enc.x, enc.y, enc.z)
               for n in copy[k]}
-    reads = [{of_var[n] for n in bdd.support(g.relation)} | set(g.components) for g in groups]
-    dependents = [{j for j, other in enumerate(groups)
-                   if reads[j] & set(g.components) or reads[i] & set(other.components)}
-                  for i, g in enumerate(groups)]
+    supports = [bdd.support(g.relation) for g in groups]
+    moves = [set(g.components) for g in groups]
+    reads = [{of_var[n] for n in support} | moved for support, moved in zip(supports, moves)]
+    dependents = [{j for j in range(len(groups)) if reads[j] & moves[i] or reads[i] & moves[j]}
+                  for i in range(len(groups))]
     # the top of each group's relation in the order: the deepest groups are saturated first
-    top = [min((enc.level_of[n] for n in bdd.support(g.relation)), default=0) for g in groups]
+    top = [min((enc.level_of[n] for n in support), default=0) for support in supports]
 
     def saturate(start, step, relations, within=None, closed=None, history=None):
         """Everything reached from ``start`` by ``step`` (image or preimage) through the
@@ -1056,8 +1057,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         group that works, which keeps their BDDs small (37-positioner components 0.32–1.0×
         the time of the sweeps below, docs/symbolic.md); with fewer groups than
         ``_CLOSE_FROM_GROUPS`` its extra images cost more than they save, and the search
-        sweeps as elsewhere. Elsewhere rounds go through the
-        groups in variable order and back again, and an addition puts back every group.
+        sweeps as elsewhere. Elsewhere rounds go through the groups in variable order and
+        back again, and an addition puts back every group.
         ``history``: after each visit that added states, its group, relation, the set so
         far and whether the relation is closed — one entry per visit, not per step: the
         sets after each of the 100-odd single steps of one group of a 110-positioner

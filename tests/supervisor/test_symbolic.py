@@ -435,6 +435,12 @@ def test_a_closure_past_its_limit_keeps_its_last_squaring():
     assert images[0] > images[2] > images[3] > images[100]
 
 
+def _chains(n: int) -> list[Automaton]:
+    """``n`` three-state chains that share no event."""
+    return [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 2)], 0, [2],
+                                       controllable=[f"a{k}", f"b{k}"]) for k in range(n)]
+
+
 def test_groups_that_do_not_read_each_other_are_saturated_once_deepest_first():
     """Twelve chains that share nothing: the search saturates each group once, the deepest
     first, and stepping one does not put the others back (the rounds of sweeps took one
@@ -442,8 +448,7 @@ def test_groups_that_do_not_read_each_other_are_saturated_once_deepest_first():
     from supervisor import symbolic
 
     n = 12
-    chains = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 2)], 0, [2],
-                                         controllable=[f"a{k}", f"b{k}"]) for k in range(n)]
+    chains = _chains(n)
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(symbolic, "_CLOSE_FROM_GROUPS", 0)
         calls = []
@@ -493,8 +498,7 @@ def test_below_the_closing_threshold_the_search_sweeps_in_variable_order():
     from supervisor import symbolic
 
     n = symbolic._CLOSE_FROM_GROUPS - 1
-    chains = [Automaton.from_transitions([(0, f"a{k}", 1), (1, f"b{k}", 2)], 0, [2],
-                                         controllable=[f"a{k}", f"b{k}"]) for k in range(n)]
+    chains = _chains(n)
     sup = symbolic_supcon(chains, [])
     assert sup.n_states == 3 ** n
     assert [visit.group for visit in sup._history] == list(range(n))
