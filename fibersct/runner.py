@@ -30,8 +30,8 @@ from multiprocessing import get_context
 from fibersct.results import StudyError
 from fibersct.scenarios import Task
 
-__all__ = ["Interrupted", "PARENT_POLL_S", "POLL_S", "STOP_GRACE_S", "default_jobs",
-           "run_tasks", "stopping_on_signals"]
+__all__ = ["Interrupted", "PARENT_POLL_S", "POLL_S", "SCHEDULER_CONNECT_S", "STOP_GRACE_S",
+           "default_jobs", "run_tasks", "stopping_on_signals"]
 
 POLL_S = 0.1
 """How often the parent, waiting for results, looks whether it was asked to stop."""
@@ -41,6 +41,9 @@ PARENT_POLL_S = 0.5
 
 STOP_GRACE_S = 1.0
 """How long a terminated worker gets before it is killed."""
+
+SCHEDULER_CONNECT_S = 10.0
+"""How long ``--scheduler`` tries to reach the Dask scheduler before the run stops."""
 
 
 def default_jobs() -> int:
@@ -142,9 +145,8 @@ def _run_here(study, task: Task, stop: _StopRequest) -> dict:
 
 
 def _run_pool(study, tasks, on_record, jobs, stop):
-    # forkserver: workers start clean (no inherited threads or locks from the parent)
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
-                               mp_context=get_context("forkserver"),
+                               mp_context=_worker_context(study),
                                initializer=_start_worker, initargs=(os.getpid(),))
     try:
         pending = {pool.submit(_run, study, task) for task in tasks}
@@ -157,6 +159,15 @@ def _run_pool(study, tasks, on_record, jobs, stop):
         _stop(pool)
         raise
     pool.shutdown()
+
+
+def _worker_context(study):
+    """The forkserver context: workers start clean (no inherited threads or locks from the
+    parent), forked from a server that imported the study's modules once, so that each
+    worker does not import them again (about 1.5 s of numpy, scipy, shapely and the rest)."""
+    context = get_context("forkserver")
+    context.set_forkserver_preload([__name__, type(study).__module__])
+    return context
 
 
 def _start_worker(parent: int) -> None:
@@ -218,7 +229,7 @@ def _run_dask(study, tasks, on_record, address, stop):
         raise StudyError("--scheduler needs Dask distributed: pip install 'fibersct[dask]'"
                          ) from None
     try:
-        client = Client(address, timeout="10s")
+        client = Client(address, timeout=f"{SCHEDULER_CONNECT_S}s")
     except (OSError, TimeoutError) as error:
         raise StudyError(f"cannot reach the Dask scheduler at {address}: {error}") from None
     futures = []

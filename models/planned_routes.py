@@ -56,7 +56,7 @@ def planned_routes(focal_plane: FocalPlane, assignment,
     >>> from assignment.scenarios import fully_assigned
     >>> from models import hex_focal_plane
     >>> plane = hex_focal_plane(7)
-    >>> _, a = fully_assigned(plane, seed=2)
+    >>> _, a = fully_assigned(plane, seed=0)
     >>> routes = planned_routes(plane, a)
     >>> sorted(routes) == list(range(7)), routes[1][0].tolist() == plane.home_poses[1].tolist()
     (True, True)

@@ -39,7 +39,7 @@ SKIP = {
     "--paper": "the paper's protocol: hours",
     "--scheduler tcp://SCHEDULER": "needs a Dask cluster",
     "python benchmarks/": "benchmarks take minutes to hours",
-    "--out runs/hybrid": "about a minute on 2 cores",
+    "--out runs/hybrid": "about three minutes on 2 cores",
     "--field clustered --targets-per-positioner 2": "half a minute on 2 cores",
     "--populations 7 37 116": "the reproduction's hybrid study: hours",
 }

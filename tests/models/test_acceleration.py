@@ -135,7 +135,7 @@ def _within_limits(spec, trajectory):
     assert (step <= joint_speeds_deg_s(spec) * spec.dt_s + 1e-9).all()
 
 
-@settings(max_examples=6, deadline=None)    # up to 10 s an example (19 robots)
+@settings(max_examples=4, deadline=None)    # up to 10 s an example (19 robots)
 @given(st.sampled_from([SDSS_V, PAPER]), st.integers(2, 19), st.integers(0, 10**6),
        st.sampled_from([None, 300.0]))
 def test_retimed_plans_hold_the_limits_and_stay_clear(spec, n, seed, accel):

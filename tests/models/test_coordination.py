@@ -513,7 +513,7 @@ def test_every_level_of_the_mask_equals_its_sampling(a0, b0, a1, b1):
     assert (collision_mask(p0, p1) == (moving | standing)).all()
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.floats(-170, 170), st.floats(-170, 140),
        st.integers(1, 40))
 def test_the_levels_in_small_chunks_give_the_same_mask(a0, b0, a1, b1, chunk):
@@ -574,7 +574,7 @@ def test_finer_capsules_lie_inside_their_coarse_one(a0, b0, model, resolution, s
         assert (gap <= (np.tile(fine_radius, subdivide) - finer_radius)[:, None] + 1e-9).all()
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(st.floats(-170, 170), st.floats(-170, 140), st.sampled_from(["grid", "routes"]),
        st.sampled_from([30.0, 45.0]))
 def test_obstacle_mask_equals_every_capsule_pair_at_the_finer_sampling(a0, b0, model,

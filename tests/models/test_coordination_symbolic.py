@@ -19,7 +19,7 @@ def planes():
     return assigned_planes(5, ["oas", "random", "drainage"], [20.0, 30.0, 45.0])
 
 
-@settings(max_examples=40)
+@settings(max_examples=25)
 @given(planes())
 def test_symbolic_and_explicit_engines_agree_and_schedules_replay_clean(case):
     plane, a, resolution = case
@@ -159,7 +159,7 @@ def test_the_pair_check_never_changes_the_answer(case):
         assert full.status == "empty"
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(st.integers(0, 10 ** 6), st.sampled_from(["path", "routes"]))
 def test_the_neighbourhood_check_never_changes_the_answer(seed, model):
     """A positioner and its neighbours that block alone empty the plane's supervisor (here

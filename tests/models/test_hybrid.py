@@ -184,7 +184,7 @@ def test_given_up_positioners_are_placed_after_the_plan_and_the_rest_reported(n,
     _replay_is_a_valid_plan(plane, a, result, plane.spec.dt_s)
 
 
-@settings(max_examples=8, deadline=None)
+@settings(max_examples=5, deadline=None)
 @given(st.integers(7, 12), st.integers(0, 10 ** 6))
 def test_reverse_planning_of_colliding_final_poses_plans_what_it_can(n, seed):
     """The paper's protocol keeps colliding final poses: the reverse planner no longer

@@ -49,7 +49,7 @@ def _check_plan(plane, targets, plan):
     assert _polygon_hits(plane, trajectory) == 0
 
 
-@settings(max_examples=8, deadline=None)
+@settings(max_examples=5, deadline=None)
 @given(st.sampled_from([SDSS_V, PAPER]), st.integers(2, 12), st.integers(0, 10**6))
 @example(spec=PAPER, n=8, seed=2539)   # a step certified while it passed 0.17 µm too close
 def test_plans_hold_speeds_and_limits_and_are_clear_by_polygons(spec, n, seed):

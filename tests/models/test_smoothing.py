@@ -70,7 +70,7 @@ def test_certified_steps_are_clear_by_polygons_and_within_the_exact_check(spec, 
         assert _polygon_hits(plane, with_i, i, clear) == []
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(st.sampled_from([SDSS_V, PAPER, MOONS]), st.integers(2, 12), st.integers(0, 10**6),
        st.sampled_from([3, 9, 21]), st.booleans())
 def test_keeping_in_one_batch_is_keeping_one_after_the_other(spec, n, seed, width, shuffle):

@@ -3,6 +3,7 @@
 import pytest
 
 from benchmarks.bad_inputs import CASES, run_case
+from fibersct import runner
 from supervisor.budget import set_memory_budget
 
 
@@ -10,6 +11,12 @@ from supervisor.budget import set_memory_budget
 def _default_budget():
     yield
     set_memory_budget(None)  # a case may set --max-memory in this process
+
+
+@pytest.fixture(autouse=True)
+def _short_scheduler_wait(monkeypatch):
+    """The unreachable scheduler gives up after 1 s, not the run's 10 s (the same error)."""
+    monkeypatch.setattr(runner, "SCHEDULER_CONNECT_S", 1.0)
 
 
 def test_the_catalogue_covers_the_reported_cases():

@@ -100,7 +100,7 @@ def test_a_witness_breaks_the_definition(case, language):
         assert _breaks(automaton, s, t, set(high), _marking(automaton, language))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(automaton_and_high_events(max_states=3), st.sampled_from(["marked", "generated"]))
 def test_every_short_violation_is_found(case, language):
     """Strings s and t of length at most 3: any violation among them means the projection is

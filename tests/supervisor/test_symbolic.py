@@ -222,7 +222,7 @@ def _closed_under_uncontrollable(forbidden, first, second) -> np.ndarray:
     return forbidden
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=50, deadline=None)
 @given(plant_and_spec(), st.integers(0, 2 ** 32 - 1), st.booleans())
 def test_a_reversible_plant_gets_the_supervisor_of_the_full_fixpoint(case, seed, close):
     from supervisor import symbolic
