@@ -34,6 +34,7 @@ from supervisor.automaton import Automaton
 from supervisor.bdd_table import NodeTable, count_assignments
 from supervisor.budget import format_size, memory_budget
 from supervisor.composition import union_alphabet
+from supervisor.cudd_clock import cudd_clock
 from supervisor.errors import StateLimitError
 from supervisor.ordering import shared_event_order, state_codes
 from supervisor.problem import Exclusion, SynthesisProblem
@@ -65,14 +66,19 @@ class TimeLimitError(StateLimitError):
     """The symbolic synthesis ran past ``max_seconds`` (the message says where).
 
     A :class:`~supervisor.errors.StateLimitError` whose ``reached`` and ``max_states`` are
-    the BDD nodes held when it stopped."""
+    the BDD nodes held when it stopped. ``in_operation``: CUDD's own time limit stopped a
+    BDD operation (:mod:`supervisor.cudd_clock`); otherwise the limit was found between
+    two operations."""
 
-    def __init__(self, seconds: float, max_seconds: float, nodes: int, where: str):
+    def __init__(self, seconds: float, max_seconds: float, nodes: int, where: str,
+                 in_operation: bool = False):
         super().__init__("symbolic supcon", nodes, nodes, unit="BDD nodes")
         self.seconds = seconds
         self.max_seconds = max_seconds
         self.where = where
-        self.args = (f"symbolic supcon: stopped after {seconds:.1f} s "
+        self.in_operation = in_operation
+        inside = " inside a BDD operation" if in_operation else ""
+        self.args = (f"symbolic supcon: stopped{inside} after {seconds:.1f} s "
                      f"(max_seconds={max_seconds:g}) at {nodes:,} BDD nodes while {where}",)
 
 
@@ -740,8 +746,10 @@ def symbolic_supcon(plant: Automaton | Sequence[Automaton] | SynthesisProblem,
         controllable and nonblocking fixpoint (its backward searches cost as much as the
         forward one, or more). A false promise gives a wrong supervisor.
     max_seconds : float, optional
-        Stop with :class:`TimeLimitError` once the synthesis has run this long (checked
-        between BDD operations, so one long operation may overrun it).
+        Stop with :class:`TimeLimitError` once the synthesis has run this long: checked
+        between BDD operations, and inside one by CUDD's own time limit
+        (:mod:`supervisor.cudd_clock`; where that cannot be set, one long operation may
+        overrun the limit).
 
     Returns
     -------
@@ -809,13 +817,34 @@ def _within_budget(problem: SynthesisProblem, order, reorder, max_nodes, goal,
     memory = memory_budget()
     progress: dict = {"where": "encoding the components", "nodes": 0}
     try:
-        with _out_of_memory_as_node_limit(memory, lambda: _nodes(progress),
-                                          lambda: progress["where"]):
+        with (_out_of_memory_as_node_limit(memory, lambda: _nodes(progress),
+                                           lambda: progress["where"]),
+              _stopped_by_clock_as_time_limit(progress, max_seconds)):
             return _synthesize(problem, order, reorder, max_nodes, memory, progress, goal,
                                max_seconds)
     except StateLimitError as error:
         progress.clear()
         raise error.detached() from None   # (its frames hold the BDDs)
+    finally:
+        if progress.get("clock") is not None:
+            progress["clock"].clear()       # the supervisor's own operations run unlimited
+
+
+@contextmanager
+def _stopped_by_clock_as_time_limit(progress: dict, max_seconds: float | None):
+    """An operation that CUDD stopped at its time limit (``progress["clock"]``, set from
+    ``max_seconds``; dd reports the NULL result as it reports running out of memory) as a
+    :class:`TimeLimitError` saying where."""
+    try:
+        yield
+    except (ValueError, RuntimeError) as error:
+        clock = progress.get("clock")
+        if clock is None or max_seconds is None or not _null_result(error) \
+                or not clock.expired():
+            raise
+        seconds = time.perf_counter() - progress["started"]
+        raise TimeLimitError(seconds, max_seconds, _nodes(progress), progress["where"],
+                             in_operation=True) from None
 
 
 @contextmanager
@@ -906,11 +935,14 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
                          f"got {order}")
     bdd = cudd.BDD()
     bdd.configure(reordering=False, max_memory=memory)
+    progress["bdd"], progress["started"] = bdd, started
+    clock = progress["clock"] = cudd_clock(bdd) if max_seconds is not None else None
+    if clock is not None and max_seconds is not None:
+        clock.limit(max_seconds)
     enc = _Encoding(bdd, components, order, state_codes(components, exclusions))
 
     calls = [0]
     last = [time.perf_counter()]
-    progress["bdd"] = bdd
 
     def check(where: str):
         # counting the manager's nodes costs a pass over its tables: every 16th step, or
@@ -918,8 +950,11 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
         calls[0] += 1
         progress["where"] = where
         now = time.perf_counter()
-        if max_seconds is not None and now - started > max_seconds:
-            raise TimeLimitError(now - started, max_seconds, _live_nodes(bdd), where)
+        if max_seconds is not None:
+            if now - started > max_seconds:
+                raise TimeLimitError(now - started, max_seconds, _live_nodes(bdd), where)
+            if clock is not None:     # CUDD stops an operation that runs past what is left
+                clock.limit(max_seconds - (now - started))
         if calls[0] % 16 and now - last[0] < _CHECK_INTERVAL_S:
             return
         last[0] = now
@@ -943,6 +978,7 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
             chosen = a.event == e_index
             relation_of[(k, name)] = enc.relation(k, a.src[chosen], a.dst[chosen])
     check("encoding the components")
+    progress["where"] = "building the relations"
     for name, ks in owners.items():
         r = bdd.true
         for k in ks:
