@@ -50,6 +50,8 @@ _SIGNATURES = {
 @cache
 def _library(path: str) -> ctypes.CDLL | None:
     """CUDD's functions, from dd's extension module at ``path`` (None when it lacks one)."""
+    if not path:
+        return None
     try:
         lib = ctypes.CDLL(path)
         for name, (restype, argtypes) in _SIGNATURES.items():
