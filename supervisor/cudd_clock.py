@@ -7,10 +7,10 @@ the limit, the operation gives up and returns NULL, with the manager's error cod
 ``CUDD_TIMEOUT_EXPIRED``, and the manager stays usable. dd 0.6 binds neither that function
 nor the manager's pointer, but its extension module exports CUDD's symbols, and the pointer
 is the first field of its ``BDD`` object after the Cython method table. :func:`cudd_clock`
-reads it there only when the object has exactly the layout of dd 0.6's ``BDD``, and checks
-it before any use: CUDD's constant one at that pointer must be the node dd wraps as
-``bdd.true``. Where either check fails it returns None, and the limit is again checked
-between operations only (docs/symbolic.md).
+reads it there only from dd 0.6, only when the object has exactly the size of that
+release's ``BDD``, and checks it before any use: CUDD's constant one at that pointer must be
+the node dd wraps as ``bdd.true``. Where a check fails it returns None, and the limit is
+again checked between operations only (docs/symbolic.md).
 
 CUDD measures the process's user CPU time, not the wall clock. Inside one BDD operation
 that is the time of the core it runs on, so the limit falls at or after the wall-clock one;
@@ -35,6 +35,10 @@ method table."""
 _BDD_BASICSIZE = _MANAGER_OFFSET + _POINTER + 3 * _POINTER
 """dd 0.6's ``BDD``: the manager pointer, then three Python attributes (``vars``,
 ``_index_of_var``, ``_var_with_index``)."""
+
+_KNOWN_LAYOUT = "0.6."
+"""The dd releases whose ``BDD`` layout is the one above: another release may keep the size
+and move the fields, and a wrong pointer handed to CUDD would crash the process."""
 
 _SIGNATURES = {
     "Cudd_ReadOne": (ctypes.c_void_p, [ctypes.c_void_p]),
@@ -92,7 +96,11 @@ class CuddClock:
 def cudd_clock(bdd) -> CuddClock | None:
     """The time limit of ``bdd``'s CUDD manager (a ``dd.cudd.BDD``), or None where this
     build of dd does not let it be reached safely (see the module's docstring)."""
-    lib = _library(getattr(sys.modules[type(bdd).__module__], "__file__", None) or "")
+    module = type(bdd).__module__
+    package = sys.modules.get(module.partition(".")[0])
+    if not str(getattr(package, "__version__", "")).startswith(_KNOWN_LAYOUT):
+        return None
+    lib = _library(getattr(sys.modules[module], "__file__", None) or "")
     if lib is None or type(bdd).__basicsize__ != _BDD_BASICSIZE:
         return None
     manager = ctypes.c_void_p.from_address(id(bdd) + _MANAGER_OFFSET).value

@@ -57,6 +57,16 @@ def test_no_clock_for_a_manager_of_another_layout():
     assert cudd_clock(Subclass()) is None
 
 
+def test_no_clock_from_a_dd_release_of_unknown_layout(monkeypatch):
+    import dd
+    import dd.cudd
+
+    from supervisor.cudd_clock import cudd_clock
+    assert cudd_clock(dd.cudd.BDD()) is not None
+    monkeypatch.setattr(dd, "__version__", "0.7.0")
+    assert cudd_clock(dd.cudd.BDD()) is None
+
+
 def _random_components(n_states: int, seed: int) -> list[Automaton]:
     """Three components of random moves, each state with one move per event."""
     rng = np.random.default_rng(seed)
