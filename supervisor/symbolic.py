@@ -936,8 +936,8 @@ def _synthesize(source: SynthesisProblem, order, reorder, max_nodes, memory,
     bdd = cudd.BDD()
     bdd.configure(reordering=False, max_memory=memory)
     progress["bdd"], progress["started"] = bdd, started
-    clock = progress["clock"] = cudd_clock(bdd) if max_seconds is not None else None
-    if clock is not None and max_seconds is not None:
+    clock = progress["clock"] = None if max_seconds is None else cudd_clock(bdd)
+    if clock is not None:
         clock.limit(max_seconds)
     enc = _Encoding(bdd, components, order, state_codes(components, exclusions))
 
